@@ -1,0 +1,361 @@
+#include "accel/accel.h"
+
+#include <embree3/rtcore.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstring>
+#include <mutex>
+
+#include "core/error.h"
+
+namespace tressel::accel {
+
+// ---------------------------------------------------------------------------
+// Device
+
+struct Device::State {
+  std::mutex mutex;
+  std::string first_error;
+};
+
+static const char* error_name(RTCError e) {
+  switch (e) {
+    case RTC_ERROR_UNKNOWN:
+      return "unknown error";
+    case RTC_ERROR_INVALID_ARGUMENT:
+      return "invalid argument";
+    case RTC_ERROR_INVALID_OPERATION:
+      return "invalid operation";
+    case RTC_ERROR_OUT_OF_MEMORY:
+      return "out of memory";
+    case RTC_ERROR_UNSUPPORTED_CPU:
+      return "unsupported CPU";
+    case RTC_ERROR_CANCELLED:
+      return "cancelled";
+    default:
+      return "error";
+  }
+}
+
+static void on_embree_error(void* user, RTCError code, const char* str) {
+  auto* state = static_cast<Device::State*>(user);
+  std::lock_guard<std::mutex> lock(state->mutex);
+  if (state->first_error.empty())
+    state->first_error =
+        std::string(error_name(code)) + (str ? std::string(": ") + str : std::string());
+}
+
+Device::Device(int threads) : state_(std::make_unique<State>()) {
+  std::string config = threads > 0 ? "threads=" + std::to_string(threads) : "";
+  RTCDevice d = rtcNewDevice(config.c_str());
+  if (!d)
+    throw ExternalError("Embree: could not create a device (" +
+                        std::string(error_name(rtcGetDeviceError(nullptr))) + ")");
+  rtcSetDeviceErrorFunction(d, on_embree_error, state_.get());
+  device_ = d;
+}
+
+Device::~Device() {
+  rtcReleaseDevice(static_cast<RTCDevice>(device_));
+}
+
+void Device::check(const char* what) {
+  std::lock_guard<std::mutex> lock(state_->mutex);
+  if (!state_->first_error.empty()) {
+    std::string msg = "Embree: " + std::string(what) + " failed: " + state_->first_error;
+    state_->first_error.clear();
+    throw ExternalError(msg);
+  }
+}
+
+// ---------------------------------------------------------------------------
+// Shared helpers
+
+static RTCGeometry make_triangles(RTCDevice dev, const TriMesh& mesh) {
+  RTCGeometry g = rtcNewGeometry(dev, RTC_GEOMETRY_TYPE_TRIANGLE);
+  // Shared buffers point at the mesh's own storage: no copy. Embree may read 16
+  // bytes from the last float3, hence the padded copy for vertices.
+  auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(
+      g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), mesh.positions.size()));
+  if (v) std::memcpy(v, mesh.positions.data(), mesh.positions.size() * sizeof(Vec3));
+  auto* i = static_cast<uint32_t*>(rtcSetNewGeometryBuffer(
+      g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(uint32_t), mesh.triangles.size()));
+  if (i) std::memcpy(i, mesh.triangles.data(), mesh.triangles.size() * sizeof(mesh.triangles[0]));
+  rtcCommitGeometry(g);
+  return g;
+}
+
+static void init_ray(RTCRayHit& rh, const Vec3& o, const Vec3& d, float tnear, float tfar) {
+  rh.ray.org_x = o.x;
+  rh.ray.org_y = o.y;
+  rh.ray.org_z = o.z;
+  rh.ray.dir_x = d.x;
+  rh.ray.dir_y = d.y;
+  rh.ray.dir_z = d.z;
+  rh.ray.tnear = tnear;
+  rh.ray.tfar = tfar;
+  rh.ray.time = 0;
+  rh.ray.mask = 0xffffffffu;
+  rh.ray.id = 0;
+  rh.ray.flags = 0;
+  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  rh.hit.primID = RTC_INVALID_GEOMETRY_ID;
+  rh.hit.u = rh.hit.v = 0;
+  rh.hit.Ng_x = rh.hit.Ng_y = rh.hit.Ng_z = 0;
+}
+
+static std::optional<Hit> to_hit(const RTCRayHit& rh) {
+  if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return std::nullopt;
+  Hit h;
+  h.t = rh.ray.tfar;
+  h.geom = rh.hit.geomID;
+  h.prim = rh.hit.primID;
+  h.u = rh.hit.u;
+  h.v = rh.hit.v;
+  h.ng = Vec3(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z);
+  return h;
+}
+
+// ---------------------------------------------------------------------------
+// MeshQuery
+
+MeshQuery::MeshQuery(Device& device, const TriMesh& mesh) : device_(device), mesh_(mesh) {
+  if (mesh.triangles.empty()) throw InputError("head mesh has no triangles");
+  RTCDevice dev = static_cast<RTCDevice>(device.handle());
+  RTCScene s = rtcNewScene(dev);
+  rtcSetSceneBuildQuality(s, RTC_BUILD_QUALITY_HIGH);
+  rtcSetSceneFlags(s, RTC_SCENE_FLAG_ROBUST);
+  RTCGeometry g = make_triangles(dev, mesh);
+  rtcAttachGeometry(s, g);
+  rtcReleaseGeometry(g);
+  rtcCommitScene(s);
+  scene_ = s;
+  device_.check("building the head mesh query scene");
+  Bounds3 b = mesh.bounds();
+  far_ = 4.0f * glm::length(b.extent()) + 1.0f;
+}
+
+MeshQuery::~MeshQuery() {
+  rtcReleaseScene(static_cast<RTCScene>(scene_));
+}
+
+std::optional<Hit> MeshQuery::intersect(const Vec3& o, const Vec3& d, float tnear,
+                                        float tfar) const {
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  RTCRayHit rh;
+  init_ray(rh, o, d, tnear, tfar);
+  rtcIntersect1(static_cast<RTCScene>(scene_), &ctx, &rh);
+  return to_hit(rh);
+}
+
+std::optional<Vec3> MeshQuery::outermost_hit(const Vec3& center, const Vec3& dir) const {
+  Vec3 d = glm::normalize(dir);
+  Vec3 start = center + far_ * d;
+  auto h = intersect(start, -d, 0.0f, far_);
+  if (!h) return std::nullopt;
+  // Recompute the point from the triangle's barycentrics: more accurate than org + t*dir.
+  const auto& tri = mesh_.triangles[h->prim];
+  const Vec3 &a = mesh_.positions[tri[0]], &b = mesh_.positions[tri[1]],
+             &c = mesh_.positions[tri[2]];
+  return (1 - h->u - h->v) * a + h->u * b + h->v * c;
+}
+
+namespace {
+struct ClosestQuery {
+  const TriMesh* mesh;
+  Vec3 p;
+  Vec3 best{0};
+  float best_d2 = INFINITY;
+  uint32_t prim = 0;
+};
+
+bool closest_callback(RTCPointQueryFunctionArguments* args) {
+  auto* q = static_cast<ClosestQuery*>(args->userPtr);
+  const auto& tri = q->mesh->triangles[args->primID];
+  Vec3 cp = closest_point_on_triangle(q->p, q->mesh->positions[tri[0]], q->mesh->positions[tri[1]],
+                                      q->mesh->positions[tri[2]]);
+  Vec3 d = cp - q->p;
+  float d2 = glm::dot(d, d);
+  if (d2 < q->best_d2) {
+    q->best_d2 = d2;
+    q->best = cp;
+    q->prim = args->primID;
+    args->query->radius = std::sqrt(d2);
+    return true;  // radius shrank
+  }
+  return false;
+}
+}  // namespace
+
+Vec3 MeshQuery::closest_point(const Vec3& p, uint32_t* triangle, Vec3* normal) const {
+  ClosestQuery q{&mesh_, p};
+  RTCPointQuery pq;
+  pq.x = p.x;
+  pq.y = p.y;
+  pq.z = p.z;
+  pq.time = 0;
+  pq.radius = INFINITY;
+  RTCPointQueryContext ctx;
+  rtcInitPointQueryContext(&ctx);
+  rtcPointQuery(static_cast<RTCScene>(scene_), &pq, &ctx, closest_callback, &q);
+  if (triangle) *triangle = q.prim;
+  if (normal) {
+    const auto& tri = mesh_.triangles[q.prim];
+    const Vec3 &a = mesh_.positions[tri[0]], &b = mesh_.positions[tri[1]],
+               &c = mesh_.positions[tri[2]];
+    Vec3 ng = glm::cross(b - a, c - a);
+    if (mesh_.normals.size() == mesh_.positions.size()) {
+      // Barycentrics of the closest point, then the interpolated vertex normal.
+      Vec3 v0 = b - a, v1 = c - a, v2 = q.best - a;
+      float d00 = glm::dot(v0, v0), d01 = glm::dot(v0, v1), d11 = glm::dot(v1, v1);
+      float d20 = glm::dot(v2, v0), d21 = glm::dot(v2, v1);
+      float den = d00 * d11 - d01 * d01;
+      float bv = den != 0 ? (d11 * d20 - d01 * d21) / den : 0;
+      float bw = den != 0 ? (d00 * d21 - d01 * d20) / den : 0;
+      Vec3 n = (1 - bv - bw) * mesh_.normals[tri[0]] + bv * mesh_.normals[tri[1]] +
+               bw * mesh_.normals[tri[2]];
+      if (glm::dot(n, n) > 0) ng = n;
+    }
+    float l = glm::length(ng);
+    *normal = l > 0 ? ng / l : Vec3(0, 1, 0);
+  }
+  return q.best;
+}
+
+float MeshQuery::signed_distance(const Vec3& p) const {
+  Vec3 n;
+  Vec3 cp = closest_point(p, nullptr, &n);
+  float d = glm::length(p - cp);
+  return glm::dot(p - cp, n) < 0 ? -d : d;
+}
+
+// ---------------------------------------------------------------------------
+// RenderScene
+
+namespace {
+
+constexpr int kInlineHairs = 48;
+
+/// Embree 3 idiom: the intersect context is the first member, so the filter can
+/// cast its context pointer back to this struct.
+struct ShadowContext {
+  RTCIntersectContext ctx;
+  const CurveSet* curves;
+  float min_transmittance;
+  float running;  // product so far, only for the early-out decision
+  int count = 0;
+  uint32_t inline_hairs[kInlineHairs];
+  std::vector<uint32_t> more;  // overflow, rarely used
+
+  bool seen(uint32_t h) const {
+    int n = std::min(count, kInlineHairs);
+    for (int i = 0; i < n; ++i)
+      if (inline_hairs[i] == h) return true;
+    return std::find(more.begin(), more.end(), h) != more.end();
+  }
+  void add(uint32_t h) {
+    if (count < kInlineHairs)
+      inline_hairs[count] = h;
+    else
+      more.push_back(h);
+    ++count;
+  }
+};
+
+void shadow_filter(const RTCFilterFunctionNArguments* args) {
+  auto* sc = reinterpret_cast<ShadowContext*>(args->context);
+  if (!sc->curves) return;  // plain occlusion query: accept
+  uint32_t prim = RTCHitN_primID(args->hit, args->N, 0);
+  uint32_t hair = sc->curves->segment_hair[prim];
+  if (!sc->seen(hair)) {
+    sc->add(hair);
+    sc->running *= 1.0f - sc->curves->hair_opacity[hair];
+  }
+  if (sc->running < sc->min_transmittance) return;  // accept: the ray is (nearly) blocked
+  args->valid[0] = 0;                               // reject and keep looking
+}
+
+}  // namespace
+
+RenderScene::RenderScene(Device& device, const TriMesh* head, const CurveSet* hair,
+                         const Options& options)
+    : device_(device), hair_(hair), options_(options) {
+  auto t0 = std::chrono::steady_clock::now();
+  RTCDevice dev = static_cast<RTCDevice>(device.handle());
+  RTCScene s = rtcNewScene(dev);
+  rtcSetSceneBuildQuality(s, RTC_BUILD_QUALITY_MEDIUM);
+  scene_ = s;
+  if (head && !head->triangles.empty()) {
+    RTCGeometry g = make_triangles(dev, *head);
+    rtcAttachGeometryByID(s, g, 0);
+    rtcReleaseGeometry(g);
+  }
+  if (hair && !hair->segment_first.empty()) {
+    RTCGeometry g = rtcNewGeometry(dev, RTC_GEOMETRY_TYPE_ROUND_BEZIER_CURVE);
+    rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT4,
+                               hair->control.data(), 0, sizeof(Vec4), hair->control.size());
+    rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT,
+                               hair->segment_first.data(), 0, sizeof(uint32_t),
+                               hair->segment_first.size());
+    if (options.transmittance_filter) rtcSetGeometryOccludedFilterFunction(g, shadow_filter);
+    rtcCommitGeometry(g);
+    rtcAttachGeometryByID(s, g, 1);
+    rtcReleaseGeometry(g);
+  }
+  rtcCommitScene(s);
+  device_.check("building the render scene");
+  build_seconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+RenderScene::~RenderScene() {
+  rtcReleaseScene(static_cast<RTCScene>(scene_));
+}
+
+std::optional<Hit> RenderScene::intersect(const Vec3& o, const Vec3& d, float tnear,
+                                          float tfar) const {
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  RTCRayHit rh;
+  init_ray(rh, o, d, tnear, tfar);
+  rtcIntersect1(static_cast<RTCScene>(scene_), &ctx, &rh);
+  return to_hit(rh);
+}
+
+float RenderScene::transmittance(const Vec3& o, const Vec3& d, float tnear, float tfar,
+                                 uint32_t skip_hair) const {
+  ShadowContext sc;
+  rtcInitIntersectContext(&sc.ctx);
+  sc.curves = options_.transmittance_filter ? hair_ : nullptr;
+  sc.min_transmittance = options_.min_transmittance;
+  sc.running = 1.0f;
+  if (skip_hair != UINT32_MAX) sc.add(skip_hair);
+  RTCRayHit rh;
+  init_ray(rh, o, d, tnear, tfar);
+  rtcOccluded1(static_cast<RTCScene>(scene_), &sc.ctx, &rh.ray);
+  if (rh.ray.tfar < 0) return 0.0f;  // blocked by the head or by enough hair
+  if (!sc.curves) return 1.0f;
+  // Multiply in a fixed order (sorted hair ids): traversal order depends on the
+  // BVH, and the product must not.
+  std::vector<uint32_t> ids(sc.inline_hairs, sc.inline_hairs + std::min(sc.count, kInlineHairs));
+  ids.insert(ids.end(), sc.more.begin(), sc.more.end());
+  std::sort(ids.begin(), ids.end());
+  float t = 1.0f;
+  for (uint32_t h : ids)
+    if (h != skip_hair) t *= 1.0f - hair_->hair_opacity[h];
+  return t;
+}
+
+bool RenderScene::occluded(const Vec3& o, const Vec3& d, float tnear, float tfar) const {
+  ShadowContext sc;
+  rtcInitIntersectContext(&sc.ctx);
+  sc.curves = nullptr;
+  RTCRayHit rh;
+  init_ray(rh, o, d, tnear, tfar);
+  rtcOccluded1(static_cast<RTCScene>(scene_), &sc.ctx, &rh.ray);
+  return rh.ray.tfar < 0;
+}
+
+}  // namespace tressel::accel

@@ -1,0 +1,118 @@
+// The one Embree wrapper (only this module includes Embree): a device that turns
+// Embree errors into exceptions, mesh queries for modeling, and the render scene.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/mesh.h"
+
+namespace tressel::accel {
+
+/// Owns an RTCDevice. Embree reports errors through a callback, which may run on
+/// any worker thread inside Embree; throwing there would unwind through Embree's
+/// TBB tasks, so the callback records the first error and every wrapper call
+/// that can fail rethrows it as ExternalError on the calling thread.
+class Device {
+ public:
+  /// threads = 0 lets Embree use all cores.
+  explicit Device(int threads = 0);
+  ~Device();
+  Device(const Device&) = delete;
+  Device& operator=(const Device&) = delete;
+  void* handle() const { return device_; }
+  /// Throws ExternalError naming `what` if Embree reported an error since the last check.
+  void check(const char* what);
+
+  struct State;
+
+ private:
+  void* device_ = nullptr;
+  std::unique_ptr<State> state_;
+};
+
+/// A ray hit. geom is 0 for the head mesh and 1 for hair curves in a RenderScene.
+struct Hit {
+  float t = 0;
+  uint32_t geom = 0, prim = 0;
+  float u = 0, v = 0;  ///< triangle barycentrics, or the curve parameter in u
+  Vec3 ng{0};          ///< geometric normal (unnormalized)
+};
+
+/// Ray casts and closest-point queries against a triangle mesh, for modeling.
+class MeshQuery {
+ public:
+  MeshQuery(Device& device, const TriMesh& mesh);
+  ~MeshQuery();
+  MeshQuery(const MeshQuery&) = delete;
+  MeshQuery& operator=(const MeshQuery&) = delete;
+
+  std::optional<Hit> intersect(const Vec3& org, const Vec3& dir, float tnear = 0,
+                               float tfar = INFINITY) const;
+  /// The outermost point of the mesh on the ray from `center` along `dir` (METHOD
+  /// §2.2 central projection): one ray cast inward from beyond the mesh's bounds.
+  std::optional<Vec3> outermost_hit(const Vec3& center, const Vec3& dir) const;
+  /// Closest point on the mesh to p; also its triangle and interpolated unit normal.
+  Vec3 closest_point(const Vec3& p, uint32_t* triangle = nullptr, Vec3* normal = nullptr) const;
+  /// Distance to the surface, negative inside (sign from the interpolated normal at the closest
+  /// point).
+  float signed_distance(const Vec3& p) const;
+  const TriMesh& mesh() const { return mesh_; }
+
+ private:
+  Device& device_;
+  const TriMesh& mesh_;
+  void* scene_ = nullptr;
+  float far_ = 1;
+};
+
+/// Hair curves for rendering: a chain of cubic Bézier segments per hair,
+/// control points (x, y, z, radius), consecutive segments sharing end points.
+struct CurveSet {
+  std::vector<Vec4> control;            ///< x y z radius
+  std::vector<uint32_t> segment_first;  ///< per segment: index of its first control point
+  std::vector<uint32_t> segment_hair;   ///< per segment: the hair it belongs to
+  std::vector<float> hair_opacity;      ///< per hair, in [0,1]: fraction of light a crossing blocks
+  size_t hairs() const { return hair_opacity.size(); }
+};
+
+/// The render scene: the head (geom 0) and the hair as round Bézier curves (geom 1).
+class RenderScene {
+ public:
+  struct Options {
+    /// Install the transmittance filter on the curves. Off only for the bench's bare-Embree
+    /// baseline.
+    bool transmittance_filter = true;
+    /// Shadow rays stop once transmittance falls below this (the result is then 0).
+    float min_transmittance = 1e-3f;
+  };
+  RenderScene(Device& device, const TriMesh* head, const CurveSet* hair, const Options& options);
+  ~RenderScene();
+  RenderScene(const RenderScene&) = delete;
+  RenderScene& operator=(const RenderScene&) = delete;
+
+  std::optional<Hit> intersect(const Vec3& org, const Vec3& dir, float tnear, float tfar) const;
+  /// Fraction of light passing from org along dir over (tnear, tfar): 0 if the head
+  /// blocks, else the product of (1 - opacity) over every distinct hair crossed,
+  /// each counted once however many times Embree reports it. `skip_hair` (or
+  /// UINT32_MAX) is the hair the ray starts on.
+  float transmittance(const Vec3& org, const Vec3& dir, float tnear, float tfar,
+                      uint32_t skip_hair) const;
+  /// Plain any-hit occlusion (no filter semantics beyond what is installed).
+  bool occluded(const Vec3& org, const Vec3& dir, float tnear, float tfar) const;
+
+  double build_seconds() const { return build_seconds_; }
+  const CurveSet* hair() const { return hair_; }
+
+ private:
+  Device& device_;
+  const CurveSet* hair_;
+  Options options_;
+  void* scene_ = nullptr;
+  double build_seconds_ = 0;
+};
+
+}  // namespace tressel::accel

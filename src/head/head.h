@@ -1,0 +1,34 @@
+// Head meshes: the built-in procedural head and heads loaded from OBJ files.
+#pragma once
+
+#include <string>
+
+#include "core/mesh.h"
+
+namespace tressel::head {
+
+/// Parameters of the built-in head. Units: 1 = 10 cm, centre at ear level on the
+/// vertical axis, Y up, face toward +Z, +X the head's left.
+struct ProceduralHead {
+  int resolution = 128;  ///< latitude bands; longitudes are twice as many
+};
+
+/// A star-shaped head (every ray from the origin leaves it exactly once), with
+/// brow, eye sockets, nose, lips, chin, cheeks, ears and a neck.
+TriMesh make_procedural_head(const ProceduralHead& params);
+
+/// Distance from the origin to the procedural head's surface along unit `dir`.
+float procedural_head_radius(const Vec3& dir);
+
+/// Placement of a loaded mesh: p_world = translation + rotation(p * scale).
+struct MeshTransform {
+  float scale = 1.0f;
+  Vec3 rotation_deg{0};
+  Vec3 translation{0};
+};
+
+/// Loads an OBJ (quads and n-gons triangulated) and applies `xf`. Bad files throw
+/// InputError with "file:line: reason".
+TriMesh load_obj(const std::string& path, const MeshTransform& xf = {});
+
+}  // namespace tressel::head

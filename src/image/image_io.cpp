@@ -1,0 +1,138 @@
+#include "image/image_io.h"
+
+#include <OpenImageIO/imagebuf.h>
+#include <OpenImageIO/imagebufalgo.h>
+#include <OpenImageIO/imageio.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include "core/error.h"
+
+namespace tressel::image {
+
+namespace OIIO = OIIO_NAMESPACE;
+
+namespace {
+
+std::string temp_name(const std::string& path) {
+  auto slash = path.find_last_of('/');
+  std::string dir = slash == std::string::npos ? "" : path.substr(0, slash + 1);
+  std::string base = slash == std::string::npos ? path : path.substr(slash + 1);
+  return dir + "." + base + ".tmp" + std::to_string(getpid());
+}
+
+/// Writes `spec`/`pixels` with the plugin `format` to a temporary file, then renames.
+void write_atomically(const std::string& path, const char* format, const OIIO::ImageSpec& spec,
+                      OIIO::TypeDesc type, const void* pixels) {
+  std::string tmp = temp_name(path);
+  auto out = OIIO::ImageOutput::create(format);
+  if (!out)
+    throw ExternalError("OpenImageIO: no writer for " + std::string(format) + ": " +
+                        OIIO::geterror());
+  if (!out->open(tmp, spec)) {
+    std::string err = out->geterror();
+    throw ExternalError("cannot write " + path + ": " + err);
+  }
+  bool ok = out->write_image(type, pixels);
+  std::string err = ok ? "" : out->geterror();
+  ok = out->close() && ok;
+  if (!ok) {
+    std::remove(tmp.c_str());
+    throw ExternalError("cannot write " + path + ": " + (err.empty() ? out->geterror() : err));
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    std::remove(tmp.c_str());
+    throw ExternalError("cannot rename " + tmp + " to " + path);
+  }
+}
+
+float srgb_encode(float x) {
+  x = std::clamp(x, 0.0f, 1.0f);
+  return x <= 0.0031308f ? 12.92f * x : 1.055f * std::pow(x, 1.0f / 2.4f) - 0.055f;
+}
+
+OIIO::ImageBuf to_buf(const Image& img, int channels) {
+  OIIO::ImageSpec spec(img.width, img.height, channels, OIIO::TypeDesc::FLOAT);
+  OIIO::ImageBuf buf(spec);
+  std::vector<float> px(size_t(img.width) * img.height * channels);
+  for (size_t i = 0; i < size_t(img.width) * img.height; ++i)
+    for (int c = 0; c < channels; ++c) px[i * channels + c] = img.data[i * img.channels.size() + c];
+  buf.set_pixels(OIIO::ROI::All(), OIIO::TypeDesc::FLOAT, px.data());
+  return buf;
+}
+
+}  // namespace
+
+std::string preview_path(const std::string& exr_path) {
+  std::string p = exr_path;
+  auto dot = p.find_last_of('.');
+  auto slash = p.find_last_of('/');
+  if (dot != std::string::npos && (slash == std::string::npos || dot > slash)) p = p.substr(0, dot);
+  return p + ".png";
+}
+
+void write_exr(const std::string& path, const Image& img) {
+  OIIO::ImageSpec spec(img.width, img.height, img.nchannels(), OIIO::TypeDesc::FLOAT);
+  spec.channelnames = img.channels;
+  spec.alpha_channel = img.channel("A");
+  spec.z_channel = img.channel("Z");
+  spec.attribute("compression", "zip");
+  spec.attribute("Software", "Tressel");
+  write_atomically(path, "openexr", spec, OIIO::TypeDesc::FLOAT, img.data.data());
+}
+
+void write_png_preview(const std::string& path, const Image& img, float exposure) {
+  const int a = img.channel("A");
+  const int nc = a >= 0 ? 4 : 3;
+  std::vector<uint8_t> px(size_t(img.width) * img.height * nc);
+  for (int y = 0; y < img.height; ++y)
+    for (int x = 0; x < img.width; ++x) {
+      const float* p = img.pixel(x, y);
+      uint8_t* q = &px[(size_t(y) * img.width + x) * nc];
+      for (int c = 0; c < 3; ++c)
+        q[c] = uint8_t(std::lround(255.0f * srgb_encode(p[c] * exposure)));
+      // The background is part of the picture, so the preview stays opaque.
+      if (nc == 4) q[3] = 255;
+    }
+  OIIO::ImageSpec spec(img.width, img.height, nc, OIIO::TypeDesc::UINT8);
+  write_atomically(path, "png", spec, OIIO::TypeDesc::UINT8, px.data());
+}
+
+Image read_image(const std::string& path) {
+  auto in = OIIO::ImageInput::open(path);
+  if (!in) throw InputError(path + ": cannot read image: " + OIIO::geterror());
+  const OIIO::ImageSpec& spec = in->spec();
+  Image img(spec.width, spec.height, spec.channelnames);
+  if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, img.data.data()))
+    throw InputError(path + ": cannot read image: " + in->geterror());
+  return img;
+}
+
+Comparison compare(const Image& a, const Image& b, int channels, float threshold,
+                   float blur_radius) {
+  if (a.width != b.width || a.height != b.height || a.nchannels() < channels ||
+      b.nchannels() < channels)
+    throw InputError("images differ in size or channels: " + std::to_string(a.width) + "x" +
+                     std::to_string(a.height) + " vs " + std::to_string(b.width) + "x" +
+                     std::to_string(b.height));
+  OIIO::ImageBuf A = to_buf(a, channels), B = to_buf(b, channels);
+  if (blur_radius > 0) {
+    OIIO::ImageBuf k =
+        OIIO::ImageBufAlgo::make_kernel("gaussian", 2 * blur_radius, 2 * blur_radius);
+    A = OIIO::ImageBufAlgo::convolve(A, k);
+    B = OIIO::ImageBufAlgo::convolve(B, k);
+  }
+  auto r = OIIO::ImageBufAlgo::compare(A, B, threshold, threshold);
+  Comparison c;
+  c.mean_error = r.meanerror;
+  c.max_error = r.maxerror;
+  c.rmse = r.rms_error;
+  c.psnr = r.PSNR;
+  c.fraction_over = double(r.nfail) / double(size_t(a.width) * a.height);
+  return c;
+}
+
+}  // namespace tressel::image

@@ -1,0 +1,34 @@
+// Image files through OpenImageIO (only this module includes it): linear EXR,
+// a tone-mapped sRGB PNG preview, reading, and comparison metrics.
+#pragma once
+
+#include <string>
+
+#include "core/image.h"
+
+namespace tressel::image {
+
+/// Writes all channels as 32-bit float OpenEXR (ZIP). Written to a temporary
+/// name beside `path` and renamed, so a failure never leaves a partial file.
+void write_exr(const std::string& path, const Image& img);
+
+/// Writes R G B (and A if present) as an 8-bit sRGB PNG: colour * exposure,
+/// clamped, sRGB-encoded. Same temporary-then-rename rule.
+void write_png_preview(const std::string& path, const Image& img, float exposure);
+
+/// Reads any image OpenImageIO can read, as float.
+Image read_image(const std::string& path);
+
+/// Comparison of the first `channels` channels of two same-sized images, after
+/// an optional Gaussian blur of `blur_radius` pixels (0 = none).
+struct Comparison {
+  double mean_error = 0, max_error = 0, rmse = 0, psnr = 0;
+  double fraction_over = 0;  ///< fraction of pixels with any channel over `threshold`
+};
+Comparison compare(const Image& a, const Image& b, int channels, float threshold,
+                   float blur_radius = 0);
+
+/// The preview path for an output path: "x.exr" -> "x.png".
+std::string preview_path(const std::string& exr_path);
+
+}  // namespace tressel::image

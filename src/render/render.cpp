@@ -1,0 +1,281 @@
+#include "render/render.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+
+#include "core/progress.h"
+#include "core/rng.h"
+
+namespace tressel::render {
+
+PinholeCamera::PinholeCamera(const scene::Camera& c, int w, int h) : width(w), height(h) {
+  eye = c.position;
+  forward = glm::normalize(c.look_at - c.position);
+  Vec3 r = glm::normalize(glm::cross(forward, c.up));
+  Vec3 u = glm::cross(r, forward);
+  float tan_half = std::tan(radians(c.fov_y) * 0.5f);
+  right = r * (tan_half * float(w) / float(h));
+  up = u * tan_half;
+}
+
+Vec3 PinholeCamera::direction(float x, float y) const {
+  return glm::normalize(forward + right * (2.0f * x / width - 1.0f) +
+                        up * (1.0f - 2.0f * y / height));
+}
+
+Vec3 kajiya_kay(const scene::KajiyaKay& m, const Vec3& T, const Vec3& L, const Vec3& E) {
+  float tl = glm::dot(T, L), te = glm::dot(T, E);
+  float sin_tl = std::sqrt(std::fmax(0.0f, 1.0f - tl * tl));
+  float sin_te = std::sqrt(std::fmax(0.0f, 1.0f - te * te));
+  float cos_spec = std::fmax(0.0f, tl * te + sin_tl * sin_te);
+  return m.kd * sin_tl * m.color + m.ks * std::pow(cos_spec, m.exponent) * m.specular_color;
+}
+
+accel::CurveSet make_curve_set(const hair::Strands& strands, float opacity, int splits) {
+  accel::CurveSet cs;
+  splits = std::max(1, splits);
+  cs.hair_opacity.assign(strands.size(), opacity);
+  for (size_t h = 0; h < strands.size(); ++h) {
+    BezierChain c = strands.chain(h);
+    const int n = c.segments();
+    const float r0 = strands.radius[strands.offset[h]],
+                r1 = strands.radius[strands.offset[h + 1] - 1];
+    const int pieces = n * splits;
+    auto radius_at = [&](float t) { return r0 + (r1 - r0) * t; };  // hair radii are linear in t
+    uint32_t base = uint32_t(cs.control.size());
+    cs.control.push_back(Vec4(c.points[0], r0));
+    for (int s = 0; s < n; ++s) {
+      CubicBezier seg = c.segment(s);
+      for (int k = 0; k < splits; ++k) {
+        CubicBezier piece = seg.sub(float(k) / splits, float(k + 1) / splits);
+        int index = s * splits + k;
+        for (int j = 1; j <= 3; ++j) {
+          float t = (float(index) + j / 3.0f) / float(pieces);
+          cs.control.push_back(Vec4(piece.p[j], radius_at(t)));
+        }
+        cs.segment_first.push_back(base + 3 * uint32_t(index));
+        cs.segment_hair.push_back(uint32_t(h));
+      }
+    }
+  }
+  return cs;
+}
+
+namespace {
+
+/// Camera sample k of n in pixel (px, py): stratified (jittered grid when n is a
+/// square, Latin hypercube otherwise), then warped by the tent filter.
+struct PixelSampler {
+  int n, grid;
+  float radius;
+  PixelSampler(int spp, float filter_radius) : n(spp), radius(filter_radius) {
+    grid = int(std::lround(std::sqrt(double(spp))));
+    if (grid * grid != spp) grid = 0;
+  }
+  static float tent(float x) { return x < 0.5f ? std::sqrt(2 * x) - 1 : 1 - std::sqrt(2 - 2 * x); }
+  void generate(uint64_t seed, int px, int py, int width, Vec2* out) const {
+    Rng rng(seed, 0x706978656cull /* "pixel" */, uint64_t(py) * uint64_t(width) + uint64_t(px));
+    if (grid) {
+      for (int k = 0; k < n; ++k) {
+        float sx = (k % grid + rng.uniform()) / grid, sy = (k / grid + rng.uniform()) / grid;
+        out[k] = Vec2(sx, sy);
+      }
+    } else {
+      for (int k = 0; k < n; ++k) out[k] = Vec2((k + rng.uniform()) / n, 0);
+      // Shuffle the y strata (Fisher-Yates) so x and y strata are independent.
+      std::vector<int> perm(n);
+      for (int k = 0; k < n; ++k) perm[k] = k;
+      for (int k = n - 1; k > 0; --k) std::swap(perm[k], perm[rng.next_u64() % uint64_t(k + 1)]);
+      for (int k = 0; k < n; ++k) out[k].y = (perm[k] + rng.uniform()) / n;
+    }
+    for (int k = 0; k < n; ++k)
+      out[k] = Vec2(px + 0.5f + radius * tent(out[k].x), py + 0.5f + radius * tent(out[k].y));
+  }
+};
+
+template <class F>
+void for_each_tile(int width, int height, int threads, Progress* progress, F&& f) {
+  const int T = 16;
+  const int tx = (width + T - 1) / T, ty = (height + T - 1) / T;
+  tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
+  arena.execute([&] {
+    tbb::parallel_for(
+        tbb::blocked_range<int>(0, tx * ty, 1),
+        [&](const tbb::blocked_range<int>& r) {
+          for (int t = r.begin(); t != r.end(); ++t) {
+            int x0 = (t % tx) * T, y0 = (t / tx) * T;
+            f(x0, y0, std::min(x0 + T, width), std::min(y0 + T, height));
+            if (progress) progress->advance();
+          }
+        },
+        tbb::simple_partitioner());
+  });
+}
+
+struct Shader {
+  const RenderInput& in;
+  const scene::Scene& sc;
+  uint64_t shadow_rays = 0;
+
+  /// Direction to the light, its unoccluded irradiance scale, and the shadow ray's extent.
+  struct LightSample {
+    Vec3 L, intensity;
+    float tfar;
+  };
+  LightSample sample_light(const scene::Light& l, const Vec3& x) const {
+    if (l.type == scene::LightType::directional)
+      return {l.direction, l.color * l.intensity, INFINITY};
+    Vec3 d = l.position - x;
+    float dist = glm::length(d);
+    return {d / dist, l.color * (l.intensity / std::max(dist * dist, 1e-8f)), dist * (1 - 1e-4f)};
+  }
+
+  float visibility(const scene::Light& l, const Vec3& org, const LightSample& ls,
+                   uint32_t skip_hair) {
+    if (!sc.render.shadows || !l.shadows) return 1.0f;
+    ++shadow_rays;
+    return in.accel->transmittance(org, ls.L, 0.0f, ls.tfar, skip_hair);
+  }
+
+  Vec3 shade_hair(const accel::Hit& h, const Vec3& org, const Vec3& dir) {
+    const accel::CurveSet& cs = *in.curves;
+    uint32_t first = cs.segment_first[h.prim];
+    CubicBezier seg{{Vec3(cs.control[first]), Vec3(cs.control[first + 1]),
+                     Vec3(cs.control[first + 2]), Vec3(cs.control[first + 3])}};
+    Vec3 T = seg.derivative(h.u);
+    float len = glm::length(T);
+    T = len > 0 ? T / len : glm::normalize(glm::cross(dir, Vec3(0, 1, 0)) + Vec3(1e-3f));
+    Vec3 x = org + h.t * dir;
+    uint32_t hair = cs.segment_hair[h.prim];
+    const scene::KajiyaKay& m = sc.material.hair;
+    Vec3 L_out = sc.render.ambient * m.color;
+    for (const scene::Light& l : sc.lights) {
+      LightSample ls = sample_light(l, x);
+      Vec3 f = kajiya_kay(m, T, ls.L, dir);
+      if (f.x + f.y + f.z <= 0) continue;
+      float v = visibility(l, x, ls, hair);
+      L_out += v * ls.intensity * f;
+    }
+    return L_out;
+  }
+
+  Vec3 shade_head(const accel::Hit& h, const Vec3& org, const Vec3& dir) {
+    const TriMesh& mesh = *in.head;
+    const auto& tri = mesh.triangles[h.prim];
+    Vec3 ng = glm::normalize(h.ng);
+    if (glm::dot(ng, dir) > 0) ng = -ng;
+    Vec3 n = ng;
+    if (mesh.normals.size() == mesh.positions.size()) {
+      n = glm::normalize((1 - h.u - h.v) * mesh.normals[tri[0]] + h.u * mesh.normals[tri[1]] +
+                         h.v * mesh.normals[tri[2]]);
+      if (glm::dot(n, ng) < 0) n = -n;
+    }
+    Vec3 x = org + h.t * dir;
+    Vec3 shadow_org = x + ng * (1e-4f * (1.0f + glm::length(x)));
+    const Vec3& albedo = sc.material.skin.color;
+    Vec3 L_out = sc.render.ambient * albedo;
+    for (const scene::Light& l : sc.lights) {
+      LightSample ls = sample_light(l, x);
+      float c = glm::dot(n, ls.L);
+      if (c <= 0) continue;
+      float v = visibility(l, shadow_org, ls, UINT32_MAX);
+      L_out += v * c * ls.intensity * albedo;
+    }
+    return L_out;
+  }
+};
+
+}  // namespace
+
+Image render(const RenderInput& in, RenderStats* stats, bool progress_enabled) {
+  const scene::Scene& sc = *in.scene;
+  const int W = sc.render.width, H = sc.render.height, N = sc.render.spp;
+  PinholeCamera cam(sc.camera, W, H);
+  PixelSampler sampler(N, sc.render.filter_radius);
+  Image img(W, H, {"R", "G", "B", "A", "Z", "coverage"});
+  std::atomic<uint64_t> camera_rays{0}, shadow_rays{0};
+  const int tiles = ((W + 15) / 16) * ((H + 15) / 16);
+  Progress progress("rendering", tiles, progress_enabled);
+  auto t0 = std::chrono::steady_clock::now();
+  for_each_tile(W, H, sc.render.threads, &progress, [&](int x0, int y0, int x1, int y1) {
+    Shader shader{in, sc};
+    std::vector<Vec2> samples(N);
+    uint64_t rays = 0;
+    for (int py = y0; py < y1; ++py)
+      for (int px = x0; px < x1; ++px) {
+        sampler.generate(sc.seed, px, py, W, samples.data());
+        Vec3 sum(0);
+        int hits = 0, hair_hits = 0;
+        float zmin = INFINITY;
+        for (int k = 0; k < N; ++k) {
+          Vec3 dir = cam.direction(samples[k].x, samples[k].y);
+          ++rays;
+          auto h = in.accel->intersect(cam.eye, dir, 0.0f, INFINITY);
+          if (!h) {
+            sum += sc.render.background;
+            continue;
+          }
+          ++hits;
+          zmin = std::min(zmin, h->t * glm::dot(dir, cam.forward));
+          if (h->geom == 1) {
+            ++hair_hits;
+            sum += shader.shade_hair(*h, cam.eye, dir);
+          } else {
+            sum += shader.shade_head(*h, cam.eye, dir);
+          }
+        }
+        float* p = img.pixel(px, py);
+        Vec3 c = sum / float(N);
+        p[0] = c.x, p[1] = c.y, p[2] = c.z;
+        p[3] = float(hits) / N;
+        p[4] = hits ? zmin : 0.0f;
+        p[5] = float(hair_hits) / N;
+      }
+    camera_rays += rays;
+    shadow_rays += shader.shadow_rays;
+  });
+  progress.finish();
+  if (stats) {
+    stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    stats->camera_rays = camera_rays;
+    stats->shadow_rays = shadow_rays;
+  }
+  return img;
+}
+
+uint64_t trace_bare(const scene::Scene& sc, const accel::RenderScene& bare, double* seconds) {
+  const int W = sc.render.width, H = sc.render.height, N = sc.render.spp;
+  PinholeCamera cam(sc.camera, W, H);
+  PixelSampler sampler(N, sc.render.filter_radius);
+  Vec3 L = sc.lights.empty() ? Vec3(0, 1, 0) : sc.lights[0].direction;
+  std::atomic<uint64_t> total{0};
+  auto t0 = std::chrono::steady_clock::now();
+  for_each_tile(W, H, sc.render.threads, nullptr, [&](int x0, int y0, int x1, int y1) {
+    std::vector<Vec2> samples(N);
+    uint64_t rays = 0;
+    for (int py = y0; py < y1; ++py)
+      for (int px = x0; px < x1; ++px) {
+        sampler.generate(sc.seed, px, py, W, samples.data());
+        for (int k = 0; k < N; ++k) {
+          Vec3 dir = cam.direction(samples[k].x, samples[k].y);
+          ++rays;
+          auto h = bare.intersect(cam.eye, dir, 0.0f, INFINITY);
+          if (!h) continue;
+          Vec3 x = cam.eye + h->t * dir;
+          ++rays;
+          bare.occluded(x + 1e-4f * glm::normalize(h->ng), L, 1e-4f, INFINITY);
+        }
+      }
+    total += rays;
+  });
+  if (seconds)
+    *seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return total;
+}
+
+}  // namespace tressel::render

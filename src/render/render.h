@@ -1,0 +1,57 @@
+// The ray tracer: pinhole camera, Kajiya-Kay hair and Lambert skin, shadows with
+// per-fibre opacity, stratified samples with a tent filter, TBB over tiles.
+#pragma once
+
+#include <cstdint>
+
+#include "accel/accel.h"
+#include "core/image.h"
+#include "hair/hair.h"
+#include "scene/scene.h"
+
+namespace tressel::render {
+
+/// Camera rays: origin at the eye, direction through film point (x, y) in pixels
+/// (x right, y down from the top-left corner).
+struct PinholeCamera {
+  PinholeCamera(const scene::Camera& c, int width, int height);
+  Vec3 eye, forward, right, up;  ///< right/up scaled to the film's half extents at distance 1
+  int width, height;
+  /// Unit direction through film point (x, y).
+  Vec3 direction(float x, float y) const;
+};
+
+/// Kajiya-Kay (1989) reflected radiance scale for fibre tangent T, unit direction
+/// to the light L and eye-ray direction E (from the eye toward the point):
+/// diffuse kd sin(T,L) color + specular ks max(0, (T.L)(T.E) + sin(T,L) sin(T,E))^p.
+/// With E the incoming ray direction the highlight lies on Kajiya-Kay's mirror cone.
+Vec3 kajiya_kay(const scene::KajiyaKay& m, const Vec3& T, const Vec3& L, const Vec3& E);
+
+/// Converts strands to Embree curves, each segment split exactly into `splits`
+/// de Casteljau pieces (same curve; smaller boxes trace faster).
+accel::CurveSet make_curve_set(const hair::Strands& strands, float opacity, int splits);
+
+struct RenderStats {
+  double seconds = 0;
+  uint64_t camera_rays = 0, shadow_rays = 0;
+};
+
+/// Everything the integrator reads: scene settings and the traced geometry.
+struct RenderInput {
+  const scene::Scene* scene;
+  const TriMesh* head;
+  const accel::CurveSet* curves;
+  const accel::RenderScene* accel;
+};
+
+/// Renders channels R G B A Z coverage. A: fraction of samples that hit
+/// anything; coverage: fraction that hit hair; Z: camera-axis depth of the
+/// nearest hit (0 where nothing was hit). Deterministic for any thread count.
+Image render(const RenderInput& in, RenderStats* stats, bool progress);
+
+/// The bench's baseline: the same camera samples traced with bare Embree (a
+/// primary ray, and at each hit one occlusion ray toward the first light), no
+/// shading. Returns rays traced; `seconds` receives the wall time.
+uint64_t trace_bare(const scene::Scene& scene, const accel::RenderScene& bare, double* seconds);
+
+}  // namespace tressel::render

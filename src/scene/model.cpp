@@ -1,0 +1,42 @@
+#include "scene/model.h"
+
+#include <chrono>
+
+namespace tressel::scene {
+
+namespace {
+double since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+}  // namespace
+
+std::string resolve_path(const Scene& scene, const std::string& path) {
+  if (path.empty() || path[0] == '/') return path;
+  return scene.base_dir + "/" + path;
+}
+
+Model build_model(const Scene& scene, accel::Device& device) {
+  Model m;
+  auto t0 = std::chrono::steady_clock::now();
+  if (scene.head.source == HeadSource::procedural)
+    m.head = head::make_procedural_head({scene.head.resolution});
+  else
+    m.head = head::load_obj(resolve_path(scene, scene.head.path), scene.head.transform);
+  m.head_seconds = since(t0);
+
+  t0 = std::chrono::steady_clock::now();
+  accel::MeshQuery query(device, m.head);
+  m.scalp = scalp::build_scalp(scene.scalp, query);
+  m.scalp_seconds = since(t0);
+
+  t0 = std::chrono::steady_clock::now();
+  m.styled = style::comb_down(m.scalp, query, scene.style);
+  m.style_seconds = since(t0);
+
+  t0 = std::chrono::steady_clock::now();
+  m.strands = hair::make_strands(m.styled, scene.hair, scene.seed);
+  m.hair_seconds = since(t0);
+  return m;
+}
+
+}  // namespace tressel::scene

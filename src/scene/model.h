@@ -1,0 +1,27 @@
+// The modeling pipeline of a scene: head -> scalp -> style -> strands.
+#pragma once
+
+#include "accel/accel.h"
+#include "scene/scene.h"
+
+namespace tressel::scene {
+
+/// Everything modeled from a scene, with the time each stage took (seconds).
+struct Model {
+  TriMesh head;
+  scalp::Scalp scalp;
+  style::Styled styled;
+  hair::Strands strands;
+  double head_seconds = 0, scalp_seconds = 0, style_seconds = 0, hair_seconds = 0;
+  double total_seconds() const {
+    return head_seconds + scalp_seconds + style_seconds + hair_seconds;
+  }
+};
+
+/// Loads or builds the head, projects the scalp, styles it and samples the hair.
+Model build_model(const Scene& scene, accel::Device& device);
+
+/// Resolves a path from the scene file against the scene's directory.
+std::string resolve_path(const Scene& scene, const std::string& path);
+
+}  // namespace tressel::scene

@@ -1,0 +1,253 @@
+#include "scene/scene.h"
+
+#include <fstream>
+#include <sstream>
+
+#include "core/error.h"
+#include "scene/json_reader.h"
+
+namespace tressel::scene {
+
+const std::vector<std::string>& light_type_names() {
+  static const std::vector<std::string> names{"directional", "point"};
+  return names;
+}
+
+const std::vector<std::string>& head_source_names() {
+  static const std::vector<std::string> names{"procedural", "obj"};
+  return names;
+}
+
+const std::string& default_scene_json() {
+  // The built-in default: the same structure as any scene file, every key shown.
+  static const std::string text = R"json({
+  // Tressel scene file. Units: 1 = 10 cm; Y up, the face looks toward +Z.
+  "seed": 1,
+  "camera": {
+    "position": [2.6, 1.2, 6.9],
+    "look_at": [0.0, -0.15, 0.0],
+    "up": [0.0, 1.0, 0.0],
+    "fov_y": 29.0
+  },
+  "lights": [
+    // direction points from the scene toward the light
+    { "type": "directional", "direction": [-0.45, 0.75, 0.55], "color": [1.0, 0.96, 0.9], "intensity": 2.2, "shadows": true },
+    { "type": "directional", "direction": [0.8, 0.2, 0.3], "color": [0.55, 0.65, 0.85], "intensity": 0.3, "shadows": false },
+    { "type": "point", "position": [1.5, 3.0, -6.0], "color": [1.0, 0.9, 0.8], "intensity": 20.0, "shadows": true }
+  ],
+  "head": { "source": "procedural", "resolution": 128 },
+  "scalp": {
+    "subdivisions": 20,
+    "center": [0.0, 0.0, 0.0],
+    "rotation_deg": [0.0, 0.0, 0.0],
+    "scale": [1.0, 1.0, 1.0],
+    "region": { "hairline": 0.42, "side": 0.12, "nape": -0.4 }
+  },
+  "style": { "length_back": 1.7, "length_front": 0.42, "clearance": 0.03 },
+  "hair": { "count": 40000, "root_radius": 0.0009, "tip_radius": 0.0003 },
+  "material": {
+    "hair": {
+      "color": [0.22, 0.12, 0.055],
+      "specular_color": [1.0, 0.9, 0.78],
+      "kd": 0.85,
+      "ks": 0.18,
+      "exponent": 60.0,
+      "opacity": 0.55
+    },
+    "skin": { "color": [0.62, 0.43, 0.35] }
+  },
+  "render": {
+    "width": 768,
+    "height": 768,
+    "spp": 16,
+    "threads": 0,
+    "filter_radius": 1.0,
+    "shadows": true,
+    "background": [0.05, 0.055, 0.065],
+    "ambient": [0.07, 0.07, 0.08],
+    "exposure": 1.0,
+    "curve_splits": 2
+  },
+  "output": { "path": "tressel.exr", "preview": true }
+}
+)json";
+  return text;
+}
+
+namespace {
+
+void read_camera(ReadContext& ctx, const json* j, Camera& c) {
+  ObjectReader r(ctx, j, "/camera");
+  r.vec3("position", c.position);
+  r.vec3("look_at", c.look_at);
+  r.vec3("up", c.up);
+  r.number("fov_y", c.fov_y, 0.0f, 179.0f, true);
+  if (r.ok()) {
+    Vec3 f = c.look_at - c.position;
+    if (glm::length(f) < 1e-6f)
+      ctx.problem("/camera/look_at", "must differ from /camera/position");
+    else if (glm::length(glm::cross(glm::normalize(f), c.up)) < 1e-4f)
+      ctx.problem("/camera/up", "must not be parallel to the view direction");
+  }
+}
+
+void read_lights(ReadContext& ctx, const json* j, std::vector<Light>& lights) {
+  if (!j) return;
+  if (!j->is_array()) {
+    ctx.problem("/lights",
+                "must be an array of light objects (got " + std::string(j->type_name()) + ")");
+    return;
+  }
+  lights.clear();
+  for (size_t i = 0; i < j->size(); ++i) {
+    std::string path = "/lights/" + std::to_string(i);
+    Light l;
+    ObjectReader r(ctx, &(*j)[i], path);
+    r.enumeration("type", l.type, light_type_names());
+    if (l.type == LightType::directional) {
+      r.vec3("direction", l.direction);
+      if (glm::length(l.direction) < 1e-6f)
+        ctx.problem(path + "/direction", "must not be zero");
+      else
+        l.direction = glm::normalize(l.direction);
+    } else {
+      r.vec3("position", l.position);
+    }
+    r.vec3("color", l.color, 0.0f, 1e6f);
+    r.number("intensity", l.intensity, 0.0f, 1e9f);
+    r.boolean("shadows", l.shadows);
+    lights.push_back(l);
+  }
+}
+
+void read_head(ReadContext& ctx, const json* j, Head& h) {
+  ObjectReader r(ctx, j, "/head");
+  r.enumeration("source", h.source, head_source_names());
+  if (h.source == HeadSource::procedural) {
+    r.integer("resolution", h.resolution, 8, 2048);
+  } else {
+    r.string("path", h.path);
+    if (r.ok() && h.path.empty())
+      ctx.problem("/head/path", "is required when /head/source is \"obj\"");
+    ObjectReader t(ctx, r.take("transform"), "/head/transform");
+    t.number("scale", h.transform.scale, 0.0f, 1e6f, true);
+    t.vec3("rotation_deg", h.transform.rotation_deg, -360.0f, 360.0f);
+    t.vec3("translation", h.transform.translation);
+  }
+}
+
+void read_scalp(ReadContext& ctx, const json* j, scalp::ScalpParams& s) {
+  ObjectReader r(ctx, j, "/scalp");
+  r.integer("subdivisions", s.subdivisions, 1, 256);
+  r.vec3("center", s.center);
+  r.vec3("rotation_deg", s.rotation_deg, -360.0f, 360.0f);
+  r.vec3("scale", s.scale, 1e-3f, 1e3f);
+  ObjectReader g(ctx, r.take("region"), "/scalp/region");
+  g.number("hairline", s.region.hairline, -1.0f, 1.0f);
+  g.number("side", s.region.side, -1.0f, 1.0f);
+  g.number("nape", s.region.nape, -1.0f, 1.0f);
+}
+
+void read_material(ReadContext& ctx, const json* j, Material& m) {
+  ObjectReader r(ctx, j, "/material");
+  ObjectReader h(ctx, r.take("hair"), "/material/hair");
+  h.vec3("color", m.hair.color, 0.0f, 1.0f);
+  h.vec3("specular_color", m.hair.specular_color, 0.0f, 1.0f);
+  h.number("kd", m.hair.kd, 0.0f, 10.0f);
+  h.number("ks", m.hair.ks, 0.0f, 10.0f);
+  h.number("exponent", m.hair.exponent, 0.0f, 10000.0f);
+  h.number("opacity", m.hair.opacity, 0.0f, 1.0f);
+  ObjectReader s(ctx, r.take("skin"), "/material/skin");
+  s.vec3("color", m.skin.color, 0.0f, 1.0f);
+}
+
+void read_render(ReadContext& ctx, const json* j, RenderSettings& s) {
+  ObjectReader r(ctx, j, "/render");
+  r.integer("width", s.width, 1, 16384);
+  r.integer("height", s.height, 1, 16384);
+  r.integer("spp", s.spp, 1, 4096);
+  r.integer("threads", s.threads, 0, 1024);
+  r.number("filter_radius", s.filter_radius, 0.0f, 4.0f, true);
+  r.boolean("shadows", s.shadows);
+  r.vec3("background", s.background, 0.0f, 1e6f);
+  r.vec3("ambient", s.ambient, 0.0f, 1e6f);
+  r.number("exposure", s.exposure, 0.0f, 1e6f, true);
+  r.integer("curve_splits", s.curve_splits, 1, 16);
+}
+
+}  // namespace
+
+namespace {
+
+/// Parses `text` over `s`: keys that are present replace the values in `s`.
+void parse_into(Scene& s, const std::string& text, const std::string& name) {
+  json root;
+  try {
+    root = json::parse(text, nullptr, true, /*ignore_comments=*/true);
+  } catch (const json::parse_error& e) {
+    // e.what() is "[json.exception.parse_error.101] parse error at line L, column C: ..."
+    std::string msg = e.what();
+    auto pos = msg.find("] ");
+    throw InputError(name + ": " + (pos == std::string::npos ? msg : msg.substr(pos + 2)));
+  }
+  ReadContext ctx;
+  ctx.name = name;
+  ctx.positions = json_value_positions(text);
+  {
+    ObjectReader r(ctx, &root, "");
+    r.seed("seed", s.seed);
+    read_camera(ctx, r.take("camera"), s.camera);
+    read_lights(ctx, r.take("lights"), s.lights);
+    read_head(ctx, r.take("head"), s.head);
+    read_scalp(ctx, r.take("scalp"), s.scalp);
+    {
+      ObjectReader st(ctx, r.take("style"), "/style");
+      st.number("length_back", s.style.length_back, 0.0f, 100.0f, true);
+      st.number("length_front", s.style.length_front, 0.0f, 100.0f, true);
+      st.number("clearance", s.style.clearance, 0.0f, 1.0f);
+    }
+    {
+      ObjectReader h(ctx, r.take("hair"), "/hair");
+      h.integer("count", s.hair.count, 0, 20000000);
+      h.number("root_radius", s.hair.root_radius, 0.0f, 1.0f, true);
+      h.number("tip_radius", s.hair.tip_radius, 0.0f, 1.0f, true);
+    }
+    read_material(ctx, r.take("material"), s.material);
+    read_render(ctx, r.take("render"), s.render);
+    {
+      ObjectReader o(ctx, r.take("output"), "/output");
+      o.string("path", s.output.path);
+      o.boolean("preview", s.output.preview);
+      if (o.ok() && s.output.path.empty()) ctx.problem("/output/path", "must not be empty");
+    }
+  }
+  if (!ctx.problems.empty()) throw InputError(ctx.problems);
+}
+
+}  // namespace
+
+Scene default_scene() {
+  Scene s;
+  parse_into(s, default_scene_json(), "<built-in default>");
+  return s;
+}
+
+Scene parse_scene(const std::string& text, const std::string& name, const std::string& base_dir) {
+  Scene s = default_scene();
+  parse_into(s, text, name);
+  s.source = name;
+  s.base_dir = base_dir;
+  return s;
+}
+
+Scene load_scene(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path + ": cannot open scene file");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  auto slash = path.find_last_of('/');
+  std::string dir = slash == std::string::npos ? "." : path.substr(0, slash);
+  return parse_scene(ss.str(), path, dir.empty() ? "/" : dir);
+}
+
+}  // namespace tressel::scene

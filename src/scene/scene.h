@@ -1,0 +1,118 @@
+// The scene: every parameter of a still, as plain structs with defaults. The
+// JSON scene file mirrors these structs one to one (key = field name).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "hair/hair.h"
+#include "head/head.h"
+#include "scalp/scalp.h"
+#include "style/style.h"
+
+namespace tressel::scene {
+
+/// Pinhole camera. World units; fov_y in degrees.
+struct Camera {
+  Vec3 position{0, 0.2f, 7.5f};
+  Vec3 look_at{0, -0.1f, 0};
+  Vec3 up{0, 1, 0};
+  float fov_y = 28.0f;
+};
+
+enum class LightType { directional, point };
+/// The string table shared by the scene parser and any CLI that names light types.
+const std::vector<std::string>& light_type_names();
+
+/// A light. Directional: `direction` points from the scene toward the light.
+/// Point: `position`, with inverse-square falloff. Radiance scale = color * intensity.
+struct Light {
+  LightType type = LightType::directional;
+  Vec3 direction{0, 1, 1};
+  Vec3 position{0, 5, 5};
+  Vec3 color{1, 1, 1};
+  float intensity = 1.0f;
+  bool shadows = true;
+};
+
+/// Kajiya-Kay hair parameters (Kajiya & Kay 1989): diffuse kd sin(T,L) times
+/// color, specular ks ((T.L)(T.E) + sin(T,L) sin(T,E))^exponent times
+/// specular_color; opacity is the fraction of light one fibre blocks in shadows.
+struct KajiyaKay {
+  Vec3 color{0.30f, 0.17f, 0.08f};
+  Vec3 specular_color{1.0f, 0.92f, 0.82f};
+  float kd = 0.8f;
+  float ks = 0.25f;
+  float exponent = 40.0f;
+  float opacity = 0.5f;
+};
+
+/// Lambertian skin.
+struct Skin {
+  Vec3 color{0.75f, 0.52f, 0.42f};
+};
+
+struct Material {
+  KajiyaKay hair;
+  Skin skin;
+};
+
+enum class HeadSource { procedural, obj };
+const std::vector<std::string>& head_source_names();
+
+struct Head {
+  HeadSource source = HeadSource::procedural;
+  int resolution = 128;           ///< procedural only
+  std::string path;               ///< obj only; relative to the scene file
+  head::MeshTransform transform;  ///< obj only
+};
+
+/// Render settings; the CLI may override these (and output).
+struct RenderSettings {
+  int width = 768, height = 768;
+  int spp = 16;                ///< samples per pixel
+  int threads = 0;             ///< 0 = all cores
+  float filter_radius = 1.0f;  ///< tent filter radius in pixels
+  bool shadows = true;
+  Vec3 background{0.06f, 0.065f, 0.075f};
+  Vec3 ambient{0.06f, 0.06f, 0.07f};
+  float exposure = 1.0f;  ///< PNG preview only; the EXR stays scene-referred
+  int curve_splits = 2;   ///< exact de Casteljau pieces per segment in the BVH (speed only)
+};
+
+struct Output {
+  std::string path = "tressel.exr";
+  bool preview = true;  ///< also write <path without .exr>.png
+};
+
+struct Scene {
+  uint64_t seed = 1;
+  Camera camera;
+  std::vector<Light> lights;
+  Head head;
+  scalp::ScalpParams scalp;
+  style::StyleParams style;
+  hair::HairParams hair;
+  Material material;
+  RenderSettings render;
+  Output output;
+
+  std::string source = "<built-in default>";  ///< where it came from, for messages
+  std::string base_dir = ".";                 ///< relative paths resolve against this
+};
+
+/// The built-in default scene as JSON text (what `tressel default-scene` prints).
+const std::string& default_scene_json();
+/// The built-in default scene, parsed from default_scene_json().
+Scene default_scene();
+/// Parses scene JSON over the built-in default: a key that is present replaces
+/// the default's value (an array such as /lights replaces it whole), a key that
+/// is absent keeps it. `name` is used in messages. Throws InputError listing every
+/// problem as "name:line:col: /key/path: what was expected (got ...)".
+Scene parse_scene(const std::string& text, const std::string& name,
+                  const std::string& base_dir = ".");
+/// Reads and parses a scene file.
+Scene load_scene(const std::string& path);
+
+}  // namespace tressel::scene

@@ -1,0 +1,51 @@
+#!/usr/bin/env bash
+# CLI behaviour: exit codes, messages, and never a partial output file.
+# Usage: cli_test.sh path/to/tressel
+set -u
+tressel=$1
+src=$(cd "$(dirname "$0")/.." && pwd)
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+pass=0 fail=0
+check() {  # name, condition result
+  if [ "$2" = 0 ]; then pass=$((pass + 1)); else fail=$((fail + 1)); echo "FAIL: $1"; fi
+}
+
+"$tressel" --version | grep -q '^tressel [0-9]'; check "--version prints the version" $?
+"$tressel" --help | grep -q 'render'; check "--help lists render" $?
+
+"$tressel" render --spp 0 -o "$work/a.exr" 2>"$work/err"; rc=$?
+[ $rc -ne 0 ] && grep -q 'spp' "$work/err"; check "--spp 0 is rejected naming the option" $?
+[ ! -e "$work/a.exr" ]; check "no output after a bad option" $?
+
+"$tressel" render "$src/tests/bad_input/fov_out_of_range.json" -o "$work/b.exr" 2>"$work/err"; rc=$?
+[ $rc -eq 1 ] && grep -q 'fov_out_of_range.json:4:14: /camera/fov_y' "$work/err"; check "bad scene: exit 1 with file:line:col and key path" $?
+[ -z "$(ls -A "$work" | grep -v err)" ]; check "bad scene leaves no file" $?
+
+"$tressel" render -o "$work/missing/dir/c.exr" 2>"$work/err"; rc=$?
+[ $rc -eq 1 ] && grep -q 'does not exist' "$work/err"; check "missing output directory is reported before rendering" $?
+
+"$tressel" render -o "$work/c.png" 2>"$work/err"; rc=$?
+[ $rc -eq 1 ] && grep -q 'must end in .exr' "$work/err"; check "non-EXR output is rejected" $?
+
+"$tressel" render "$work/nonexistent.json" 2>"$work/err"; rc=$?
+[ $rc -ne 0 ] && grep -q 'nonexistent.json' "$work/err"; check "missing scene file is reported" $?
+
+cat >"$work/obj.json" <<JSON
+{ "head": { "source": "obj", "path": "$src/tests/bad_input/obj_bad_number.obj" } }
+JSON
+"$tressel" render "$work/obj.json" -o "$work/d.exr" 2>"$work/err"; rc=$?
+[ $rc -eq 1 ] && grep -q 'obj_bad_number.obj:4:' "$work/err"; check "bad OBJ head: exit 1 with file:line" $?
+
+"$tressel" default-scene >"$work/default.json"; check "default-scene prints" $?
+"$tressel" render "$work/default.json" --width 48 --height 40 --spp 1 --threads 2 -o "$work/out.exr" >"$work/stats" 2>"$work/progress"; rc=$?
+check "render of the printed default scene succeeds" $rc
+[ -s "$work/out.exr" ] && [ -s "$work/out.png" ]; check "EXR and PNG preview written" $?
+grep -q 'rendering: 100%' "$work/progress"; check "progress line on stderr" $?
+grep -q 'Mrays/s' "$work/stats" && grep -q 'BVH build' "$work/stats" && grep -q 'hairs' "$work/stats"; check "stats block" $?
+[ -z "$(ls -A "$work" | grep '\.tmp')" ]; check "no temporary files left" $?
+
+"$tressel" info | grep -q 'curly volumes'; check "info prints counts" $?
+
+echo "cli: $pass passed, $fail failed"
+[ $fail -eq 0 ]

@@ -1,0 +1,172 @@
+#include "render/render.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+
+#include "core/rng.h"
+#include "scene/model.h"
+
+using namespace tressel;
+
+namespace {
+
+/// Straight fibres as strands: hair i runs from a_i to b_i (one cubic segment, points at thirds).
+hair::Strands straight_fibres(const std::vector<std::pair<Vec3, Vec3>>& ends, float radius) {
+  hair::Strands s;
+  for (size_t i = 0; i < ends.size(); ++i) {
+    auto [a, b] = ends[i];
+    for (int k = 0; k < 4; ++k) {
+      s.points.push_back(a + (b - a) * (k / 3.0f));
+      s.radius.push_back(radius);
+    }
+    s.offset.push_back(uint32_t(s.points.size()));
+    s.volume.push_back(0);
+    s.uv.push_back(Vec2(0));
+  }
+  return s;
+}
+
+}  // namespace
+
+TEST(KajiyaKay, NonNegativeSymmetricAndTangentSignInvariant) {
+  scene::KajiyaKay m;
+  scene::KajiyaKay spec_only = m;
+  spec_only.kd = 0;  // the diffuse term sin(T,L) depends on L alone; the specular lobe is symmetric
+  Rng rng(3);
+  auto rand_dir = [&] {
+    Vec3 v(rng.uniform() * 2 - 1, rng.uniform() * 2 - 1, rng.uniform() * 2 - 1);
+    return glm::normalize(v + Vec3(1e-3f));
+  };
+  for (int k = 0; k < 1000; ++k) {
+    Vec3 T = rand_dir(), L = rand_dir(), E = rand_dir();
+    Vec3 f = render::kajiya_kay(m, T, L, E);
+    EXPECT_GE(std::min({f.x, f.y, f.z}), 0.0f);
+    Vec3 s1 = render::kajiya_kay(spec_only, T, L, E), s2 = render::kajiya_kay(spec_only, T, E, L);
+    EXPECT_LT(glm::length(s1 - s2), 1e-5f);
+    Vec3 h = render::kajiya_kay(m, -T, L, E);
+    EXPECT_LT(glm::length(f - h), 1e-5f);
+  }
+}
+
+TEST(Render, SingleFibreUnderOneLightMatchesTheClosedForm) {
+  scene::Scene sc = scene::default_scene();
+  // Nearly orthographic: a distant camera with a tiny field of view, so every
+  // eye ray has the same direction E = -Z to within 1e-6 rad.
+  sc.camera.position = Vec3(0, 0, 100);
+  sc.camera.look_at = Vec3(0);
+  sc.camera.fov_y = 0.06f;
+  sc.render.width = sc.render.height = 32;
+  sc.render.spp = 4;
+  sc.render.ambient = Vec3(0);
+  sc.render.shadows = false;
+  scene::Light light;
+  light.direction = glm::normalize(Vec3(0.3f, 0.8f, 0.5f));
+  light.color = Vec3(1.0f, 0.9f, 0.7f);
+  light.intensity = 1.7f;
+  sc.lights = {light};
+  sc.material.hair.kd = 0.7f;
+  sc.material.hair.ks = 0.4f;
+  sc.material.hair.exponent = 12.0f;
+  const Vec3 T = glm::normalize(Vec3(1, 0.35f, 0));
+  hair::Strands strands = straight_fibres({{-2.0f * T, 2.0f * T}}, 0.02f);
+  accel::CurveSet cs = render::make_curve_set(strands, 0.5f, 1);
+  accel::Device device(1);
+  accel::RenderScene rs(device, nullptr, &cs, {});
+  Image img = render::render({&sc, nullptr, &cs, &rs}, nullptr, false);
+
+  // Kajiya & Kay 1989, written out independently of the renderer.
+  const Vec3 L = light.direction, E(0, 0, -1);
+  const double tl = glm::dot(T, L), te = glm::dot(T, E);
+  const double sl = std::sqrt(1 - tl * tl), se = std::sqrt(1 - te * te);
+  const double spec = std::pow(std::max(0.0, tl * te + sl * se), 12.0);
+  const float* p = img.pixel(16, 16);
+  ASSERT_EQ(p[5], 1.0f) << "the centre pixel must be covered by the fibre";
+  for (int c = 0; c < 3; ++c) {
+    double expected =
+        light.intensity * light.color[c] *
+        (0.7 * sl * sc.material.hair.color[c] + 0.4 * spec * sc.material.hair.specular_color[c]);
+    EXPECT_NEAR(p[c], expected, 1e-4 * expected + 1e-6) << "channel " << c;
+  }
+  // Background pixels stay background.
+  EXPECT_EQ(img.pixel(0, 0)[3], 0.0f);
+}
+
+class Transmittance : public ::testing::TestWithParam<int> {};
+
+TEST_P(Transmittance, NCrossingFibresTransmitOneMinusAToTheN) {
+  const int splits = GetParam();
+  const float a = 0.3f;
+  for (int n = 0; n <= 12; ++n) {
+    std::vector<std::pair<Vec3, Vec3>> ends;
+    // Fibres along X, stacked along -Z, centred on x = 0 so the ray crosses
+    // every split point's neighbourhood when splits is even.
+    for (int i = 0; i < n; ++i)
+      ends.push_back({Vec3(-1, 0, -0.5f - 0.1f * i), Vec3(1, 0, -0.5f - 0.1f * i)});
+    hair::Strands s = straight_fibres(ends, 0.01f);
+    accel::CurveSet cs = render::make_curve_set(s, a, splits);
+    accel::Device device(1);
+    accel::RenderScene::Options opt;
+    opt.min_transmittance = 1e-6f;
+    accel::RenderScene rs(device, nullptr, &cs, opt);
+    float t = rs.transmittance(Vec3(0, 0, 0), Vec3(0, 0, -1), 0.0f, INFINITY, UINT32_MAX);
+    EXPECT_NEAR(t, std::pow(1 - a, n), 1e-6) << n << " fibres, " << splits << " splits";
+    if (n > 0) {
+      // A ray that starts on fibre 0 does not count it.
+      float t1 = rs.transmittance(Vec3(0, 0, 0), Vec3(0, 0, -1), 0.0f, INFINITY, 0);
+      EXPECT_NEAR(t1, std::pow(1 - a, n - 1), 1e-6);
+    }
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Splits, Transmittance, ::testing::Values(1, 2, 3));
+
+TEST(Transmittance, HeadBlocksAndDenseHairCutsOff) {
+  TriMesh wall;
+  wall.positions = {Vec3(-1, -1, -3), Vec3(1, -1, -3), Vec3(0, 1, -3)};
+  wall.triangles = {{0, 1, 2}};
+  std::vector<std::pair<Vec3, Vec3>> ends;
+  for (int i = 0; i < 30; ++i)
+    ends.push_back({Vec3(-1, 0, -0.5f - 0.05f * i), Vec3(1, 0, -0.5f - 0.05f * i)});
+  hair::Strands s = straight_fibres(ends, 0.01f);
+  accel::CurveSet cs = render::make_curve_set(s, 0.5f, 1);
+  accel::Device device(1);
+  accel::RenderScene rs(device, &wall, &cs, {});
+  // 0.5^30 is below the default cut-off: the ray counts as blocked.
+  EXPECT_EQ(rs.transmittance(Vec3(0), Vec3(0, 0, -1), 0.0f, 0.45f, UINT32_MAX), 1.0f);
+  EXPECT_EQ(rs.transmittance(Vec3(0), Vec3(0, 0, -1), 0.0f, 2.5f, UINT32_MAX), 0.0f);
+  accel::RenderScene head_only(device, &wall, nullptr, {});
+  EXPECT_EQ(head_only.transmittance(Vec3(0), Vec3(0, 0, -1), 0.0f, INFINITY, UINT32_MAX), 0.0f);
+  EXPECT_EQ(head_only.transmittance(Vec3(0), Vec3(0, 0, 1), 0.0f, INFINITY, UINT32_MAX), 1.0f);
+}
+
+TEST(Render, IdenticalPixelsOnAnyThreadCount) {
+  scene::Scene sc = scene::default_scene();
+  sc.hair.count = 6000;
+  sc.render.width = sc.render.height = 64;
+  sc.render.spp = 4;
+  std::vector<Image> images;
+  accel::Device device;
+  for (int threads : {1, 2, 4}) {
+    sc.render.threads = threads;
+    scene::Model m = scene::build_model(sc, device);
+    accel::CurveSet cs =
+        render::make_curve_set(m.strands, sc.material.hair.opacity, sc.render.curve_splits);
+    accel::RenderScene rs(device, &m.head, &cs, {});
+    images.push_back(render::render({&sc, &m.head, &cs, &rs}, nullptr, false));
+  }
+  // Not a blank image: some hair, some head, some background.
+  const Image& a = images[0];
+  double coverage = 0, alpha = 0;
+  for (int y = 0; y < a.height; ++y)
+    for (int x = 0; x < a.width; ++x) coverage += a.pixel(x, y)[5], alpha += a.pixel(x, y)[3];
+  EXPECT_GT(coverage, 0.1 * a.width * a.height);
+  EXPECT_GT(alpha, coverage + 10);
+  EXPECT_LT(alpha, 0.9 * a.width * a.height);
+  for (size_t i = 1; i < images.size(); ++i) {
+    ASSERT_EQ(images[i].data.size(), a.data.size());
+    EXPECT_EQ(std::memcmp(images[i].data.data(), a.data.data(), a.data.size() * sizeof(float)), 0)
+        << "thread count changed the image";
+  }
+}

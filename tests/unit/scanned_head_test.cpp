@@ -1,0 +1,31 @@
+// The pipeline on a real head scan (shared/data/heads/lee_perry_smith.obj,
+// CC-BY 3.0 Lee Perry-Smith). Skipped when the file is absent.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "scene/model.h"
+
+using namespace tressel;
+namespace fs = std::filesystem;
+
+TEST(ScannedHead, ScalpVerticesLieOnTheScannedSurface) {
+  fs::path scene_file = fs::path(TRESSEL_SOURCE_DIR) / "scenes" / "scanned_head.json";
+  scene::Scene sc = scene::load_scene(scene_file.string());
+  if (!fs::exists(scene::resolve_path(sc, sc.head.path)))
+    GTEST_SKIP() << "scanned head not present at " << scene::resolve_path(sc, sc.head.path);
+  sc.hair.count = 8000;
+  accel::Device device;
+  scene::Model m = scene::build_model(sc, device);
+  EXPECT_GT(m.head.triangles.size(), 17000u);  // 8842 faces, quads among them triangulated
+  accel::MeshQuery query(device, m.head);
+  const float size = glm::length(m.head.bounds().extent());
+  for (uint32_t q : m.scalp.hair_quads)
+    for (uint32_t v : m.scalp.sphere.quads[q]) {
+      Vec3 cp = query.closest_point(m.scalp.positions[v]);
+      ASSERT_LT(glm::length(cp - m.scalp.positions[v]), 1e-4f * size) << "vertex " << v;
+    }
+  EXPECT_GT(m.strands.size(), 0u);
+  // Hair clearance over the scan's ears is the styling issue's to guarantee
+  // (a few samples of 96,000 dip up to 0.02 into the ear folds today).
+}

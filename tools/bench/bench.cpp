@@ -1,0 +1,77 @@
+// tools/bench: modeling time, BVH build time and render throughput for the
+// default scene, and in the same run the same strands traced with bare Embree
+// (primary ray + one occlusion ray per hit, no shading, no filter), with the
+// ratio. Prints the median of several runs of each.
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <vector>
+
+#include "render/render.h"
+#include "scene/model.h"
+
+using namespace tressel;
+
+static double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
+int main(int argc, char** argv) {
+  int runs = argc > 1 ? std::atoi(argv[1]) : 3;
+  int size = argc > 2 ? std::atoi(argv[2]) : 1024;
+  int spp = argc > 3 ? std::atoi(argv[3]) : 16;
+  if (runs < 1 || size < 16 || spp < 1) {
+    std::fprintf(stderr, "usage: tressel_bench [runs>=1] [size>=16] [spp>=1]\n");
+    return 2;
+  }
+  scene::Scene sc = scene::default_scene();
+  sc.render.width = sc.render.height = size;
+  sc.render.spp = spp;
+  accel::Device device(sc.render.threads);
+
+  std::vector<double> model_s, build_s, bare_build_s, render_s, bare_s, render_rate, bare_rate;
+  for (int r = 0; r < runs; ++r) {
+    auto t0 = std::chrono::steady_clock::now();
+    scene::Model m = scene::build_model(sc, device);
+    model_s.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    accel::CurveSet curves =
+        render::make_curve_set(m.strands, sc.material.hair.opacity, sc.render.curve_splits);
+    accel::RenderScene full(device, &m.head, &curves, {});
+    build_s.push_back(full.build_seconds());
+    render::RenderStats st;
+    render::render({&sc, &m.head, &curves, &full}, &st, false);
+    render_s.push_back(st.seconds);
+    const double samples = double(size) * size * spp;
+    render_rate.push_back(samples / st.seconds);
+
+    accel::RenderScene::Options bare_opt;
+    bare_opt.transmittance_filter = false;
+    accel::RenderScene bare(device, &m.head, &curves, bare_opt);
+    bare_build_s.push_back(bare.build_seconds());
+    double secs = 0;
+    render::trace_bare(sc, bare, &secs);
+    bare_s.push_back(secs);
+    bare_rate.push_back(samples / secs);
+    std::fprintf(stderr, "run %d/%d: model %.2fs, full render %.2fs, bare %.2fs\n", r + 1, runs,
+                 model_s.back(), st.seconds, secs);
+    if (r == 0)
+      std::printf(
+          "scene: default, %dx%d, %d spp, %zu hairs, %zu BVH curve segments, %zu shadowed lights\n",
+          size, size, spp, m.strands.size(), curves.segment_first.size(),
+          size_t(std::count_if(sc.lights.begin(), sc.lights.end(),
+                               [](auto& l) { return l.shadows; })));
+  }
+  std::printf("median of %d runs\n", runs);
+  std::printf("  modeling            %.3f s\n", median(model_s));
+  std::printf("  BVH build           %.3f s (bare scene %.3f s)\n", median(build_s),
+              median(bare_build_s));
+  std::printf(
+      "  full render         %.3f s  %.3f Msamples/s (Kajiya-Kay, shadows with fibre opacity)\n",
+      median(render_s), median(render_rate) * 1e-6);
+  std::printf("  bare Embree         %.3f s  %.3f Msamples/s (primary + 1 occlusion ray per hit)\n",
+              median(bare_s), median(bare_rate) * 1e-6);
+  std::printf("  ratio full / bare   %.3f\n", median(render_rate) / median(bare_rate));
+  return 0;
+}

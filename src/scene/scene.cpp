@@ -32,8 +32,8 @@ const std::string& default_scene_json() {
   "lights": [
     // direction points from the scene toward the light
     { "type": "directional", "direction": [-0.45, 0.75, 0.55], "color": [1.0, 0.96, 0.9], "intensity": 2.2, "shadows": true },
-    { "type": "directional", "direction": [0.8, 0.2, 0.3], "color": [0.55, 0.65, 0.85], "intensity": 0.3, "shadows": false },
-    { "type": "point", "position": [1.5, 3.0, -6.0], "color": [1.0, 0.9, 0.8], "intensity": 20.0, "shadows": true }
+    { "type": "directional", "direction": [0.8, 0.2, 0.3], "color": [0.55, 0.65, 0.85], "intensity": 0.2, "shadows": false },
+    { "type": "point", "position": [1.5, 3.0, -6.0], "color": [1.0, 0.9, 0.8], "intensity": 5.0, "shadows": false }
   ],
   "head": { "source": "procedural", "resolution": 128 },
   "scalp": {
@@ -43,7 +43,7 @@ const std::string& default_scene_json() {
     "scale": [1.0, 1.0, 1.0],
     "region": { "hairline": 0.42, "side": 0.12, "nape": -0.4 }
   },
-  "style": { "length_back": 1.7, "length_front": 0.42, "clearance": 0.03 },
+  "style": { "length_back": 1.7, "length_front": 0.22, "clearance": 0.03 },
   "hair": { "count": 40000, "root_radius": 0.0009, "tip_radius": 0.0003 },
   "material": {
     "hair": {
@@ -66,7 +66,7 @@ const std::string& default_scene_json() {
     "background": [0.05, 0.055, 0.065],
     "ambient": [0.07, 0.07, 0.08],
     "exposure": 1.0,
-    "curve_splits": 2
+    "curve_splits": 4
   },
   "output": { "path": "tressel.exr", "preview": true }
 }

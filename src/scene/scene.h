@@ -78,7 +78,7 @@ struct RenderSettings {
   Vec3 background{0.06f, 0.065f, 0.075f};
   Vec3 ambient{0.06f, 0.06f, 0.07f};
   float exposure = 1.0f;  ///< PNG preview only; the EXR stays scene-referred
-  int curve_splits = 2;   ///< exact de Casteljau pieces per segment in the BVH (speed only)
+  int curve_splits = 4;   ///< exact de Casteljau pieces per segment in the BVH (speed only)
 };
 
 struct Output {

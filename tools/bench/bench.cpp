@@ -23,10 +23,10 @@ int main(int argc, char** argv) {
   int size = argc > 2 ? std::atoi(argv[2]) : 1024;
   int spp = argc > 3 ? std::atoi(argv[3]) : 16;
   if (runs < 1 || size < 16 || spp < 1) {
-    std::fprintf(stderr, "usage: tressel_bench [runs>=1] [size>=16] [spp>=1]\n");
+    std::fprintf(stderr, "usage: tressel_bench [runs>=1] [size>=16] [spp>=1] [scene.json]\n");
     return 2;
   }
-  scene::Scene sc = scene::default_scene();
+  scene::Scene sc = argc > 4 ? scene::load_scene(argv[4]) : scene::default_scene();
   sc.render.width = sc.render.height = size;
   sc.render.spp = spp;
   accel::Device device(sc.render.threads);

@@ -143,7 +143,7 @@ TEST(Transmittance, HeadBlocksAndDenseHairCutsOff) {
 
 TEST(Render, IdenticalPixelsOnAnyThreadCount) {
   scene::Scene sc = scene::default_scene();
-  sc.hair.count = 6000;
+  sc.hair.count = 12000;
   sc.render.width = sc.render.height = 64;
   sc.render.spp = 4;
   std::vector<Image> images;

@@ -48,7 +48,7 @@ tressel_module(head)
 target_link_libraries(tressel_head PUBLIC tressel_core PRIVATE tinyobjloader::tinyobjloader)
 
 tressel_module(scalp)
-target_link_libraries(tressel_scalp PUBLIC tressel_core tressel_accel tressel_head)
+target_link_libraries(tressel_scalp PUBLIC tressel_core tressel_accel tressel_head PRIVATE tinyobjloader::tinyobjloader)
 
 tressel_module(style)
 target_link_libraries(tressel_style PUBLIC tressel_core tressel_accel tressel_head tressel_scalp PRIVATE TBB::tbb)

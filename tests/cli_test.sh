@@ -46,6 +46,24 @@ grep -q 'Mrays/s' "$work/stats" && grep -q 'BVH build' "$work/stats" && grep -q 
 [ -z "$(ls -A "$work" | grep '\.tmp')" ]; check "no temporary files left" $?
 
 "$tressel" info | grep -q 'curly volumes'; check "info prints counts" $?
+"$tressel" info | grep -qE 'top_front_left +10 x 10'; check "info prints rows x cols per group" $?
+
+# The scalp round trip a user makes through a modeling tool.
+"$tressel" scalp -o "$work/scalp.obj" >/dev/null; check "scalp writes an OBJ" $?
+grep -q '^g crown_left$' "$work/scalp.obj" && grep -q '^g NoHair$' "$work/scalp.obj"; check "scalp OBJ has groups and NoHair" $?
+cat >"$work/edited.json" <<JSON
+{ "scalp": { "obj": "scalp.obj" }, "render": { "width": 32, "height": 32, "spp": 1 } }
+JSON
+"$tressel" render "$work/edited.json" -q -o "$work/edited.exr"; check "render with groups read from the scalp OBJ" $?
+# Break a group: move one of crown_left's faces to crown_right.
+awk 'BEGIN{n=0} /^g crown_left$/ && n==0 {print; getline; print "g crown_right"; print; print "g crown_left"; n=1; next} {print}' \
+  "$work/scalp.obj" >"$work/broken.obj"
+cat >"$work/broken.json" <<JSON
+{ "scalp": { "obj": "broken.obj" } }
+JSON
+"$tressel" render "$work/broken.json" -q -o "$work/broken.exr" 2>"$work/err"; rc=$?
+[ $rc -eq 1 ] && grep -q "group 'crown_left'" "$work/err" && grep -q "group 'crown_right'" "$work/err"; check "a regrouped OBJ that breaks two arrays names both groups" $?
+[ ! -e "$work/broken.exr" ]; check "no output after a bad scalp OBJ" $?
 
 echo "cli: $pass passed, $fail failed"
 [ $fail -eq 0 ]

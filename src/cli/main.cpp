@@ -2,7 +2,9 @@
 #include <sys/stat.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <iostream>
 
@@ -43,6 +45,10 @@ void check_output_path(const std::string& path) {
     throw InputError("output " + path + ": directory " + dir + " does not exist");
 }
 
+void print_warnings(const scalp::Scalp& s) {
+  for (const std::string& w : s.warnings) std::fprintf(stderr, "tressel: warning: %s\n", w.c_str());
+}
+
 int cmd_render(const RenderOptions& o) {
   scene::Scene sc = load(o.scene_path);
   if (o.spp) sc.render.spp = o.spp;
@@ -56,6 +62,7 @@ int cmd_render(const RenderOptions& o) {
   accel::Device device(sc.render.threads);
   if (!o.quiet) std::fprintf(stderr, "modeling %s ...\n", sc.source.c_str());
   scene::Model model = scene::build_model(sc, device);
+  print_warnings(model.scalp);
   accel::CurveSet curves =
       render::make_curve_set(model.strands, sc.material.hair.opacity, sc.render.curve_splits);
   accel::RenderScene rs(device, &model.head, &curves, {});
@@ -92,13 +99,108 @@ int cmd_info(const std::string& path) {
   scene::Scene sc = load(path);
   accel::Device device(sc.render.threads);
   scene::Model model = scene::build_model(sc, device);
+  const scalp::Scalp& s = model.scalp;
+  print_warnings(s);
   std::printf("scene           %s\n", sc.source.c_str());
   std::printf("head triangles  %zu\n", model.head.triangles.size());
-  std::printf("scalp quads     %zu (n = %d), %zu grow hair\n", model.scalp.sphere.quads.size(),
-              model.scalp.sphere.n, model.scalp.hair_quads.size());
+  std::printf("scalp quads     %zu (%s), %zu grow hair\n", s.sphere.quads.size(),
+              s.sphere.n ? ("n = " + std::to_string(s.sphere.n)).c_str() : "from OBJ",
+              s.hair_quads.size());
+  size_t bald = 0;
+  for (uint8_t b : s.no_hair) bald += b;
+  std::printf("NoHair vertices %zu\n", bald);
+  std::printf("groups          %zu\n", s.groups.size());
+  std::printf("  %-18s %9s %6s %12s %12s %8s %8s\n", "name", "rows x cols", "hair", "area min",
+              "area max", "aspect", "max");
+  for (size_t gi = 0; gi < s.groups.size(); ++gi) {
+    const scalp::GroupArray& g = s.groups[gi];
+    float amin = INFINITY, amax = 0, asum = 0, xmax = 0;
+    size_t hair = 0;
+    for (uint32_t q : g.quads) {
+      bool grows = std::binary_search(s.hair_quads.begin(), s.hair_quads.end(), q);
+      if (!grows) continue;
+      ++hair;
+      float a = s.quad_area(q), x = s.quad_aspect(q);
+      amin = std::min(amin, a), amax = std::max(amax, a), asum += x, xmax = std::max(xmax, x);
+    }
+    char dims[32];
+    std::snprintf(dims, sizeof dims, "%d x %d", g.rows, g.cols);
+    if (hair)
+      std::printf("  %-18s %11s %6zu %12.5f %12.5f %8.2f %8.2f\n", g.name.c_str(), dims, hair, amin,
+                  amax, asum / hair, xmax);
+    else
+      std::printf("  %-18s %11s %6zu %12s %12s %8s %8s\n", g.name.c_str(), dims, hair, "-", "-",
+                  "-", "-");
+  }
+  std::printf("hair quads      %zu\n", s.hair_quads.size());
   std::printf("curly volumes   %zu\n", model.styled.volumes.size());
   std::printf("hairs           %zu\n", model.strands.size());
   std::printf("curve segments  %zu\n", model.strands.segments());
+  return 0;
+}
+
+/// A colour per group (golden-angle hues), for pictures of the grouping.
+Vec3 group_color(size_t g) {
+  float h = std::fmod(0.61803398875f * float(g) + 0.1f, 1.0f) * 6.0f;
+  float x = 1.0f - std::fabs(std::fmod(h, 2.0f) - 1.0f);
+  Vec3 c = h < 1   ? Vec3(1, x, 0)
+           : h < 2 ? Vec3(x, 1, 0)
+           : h < 3 ? Vec3(0, 1, x)
+           : h < 4 ? Vec3(0, x, 1)
+           : h < 5 ? Vec3(x, 0, 1)
+                   : Vec3(1, 0, x);
+  return 0.15f + 0.7f * c;
+}
+
+int cmd_scalp(const std::string& path, const std::string& obj_out, const std::string& image_out) {
+  scene::Scene sc = load(path);
+  if (obj_out.empty() && image_out.empty())
+    throw InputError("scalp: give -o SCALP.obj and/or --image GROUPS.exr");
+  if (!image_out.empty()) check_output_path(image_out);
+  accel::Device device(sc.render.threads);
+  scene::Model model = scene::build_model(sc, device, scene::Stage::scalp);
+  const scalp::Scalp& s = model.scalp;
+  print_warnings(s);
+  if (!obj_out.empty()) {
+    scalp::write_scalp_obj(obj_out, s);
+    std::printf("wrote %s: %zu vertices, %zu quads, %zu groups\n", obj_out.c_str(),
+                s.positions.size(), s.sphere.quads.size(), s.groups.size());
+  }
+  if (!image_out.empty()) {
+    // The scalp quads, each group in its colour, NoHair quads dark, the rest pale;
+    // thin dark borders show the quads.
+    TriMesh m;
+    m.positions = s.positions;
+    std::vector<int> parity(s.sphere.quads.size(),
+                            0);  // checkerboard inside each group shows its array
+    for (const auto& g : s.groups)
+      for (int r = 0; r < g.rows; ++r)
+        for (int c = 0; c < g.cols; ++c) parity[g.quad(r, c)] = (r + c) & 1;
+    for (uint32_t q = 0; q < s.sphere.quads.size(); ++q) {
+      const auto& v = s.sphere.quads[q];
+      bool grows = std::binary_search(s.hair_quads.begin(), s.hair_quads.end(), q);
+      Vec3 c = s.quad_group[q] < 0 ? Vec3(0.8f)
+               : grows             ? group_color(size_t(s.quad_group[q]))
+                                   : Vec3(0.08f);
+      bool bald = false;
+      for (uint32_t x : v) bald |= s.no_hair[x] != 0;
+      if (s.quad_group[q] < 0 && bald) c = Vec3(0.08f);
+      if (parity[q]) c *= 0.8f;
+      m.triangles.push_back({v[0], v[1], v[2]});
+      m.triangles.push_back({v[0], v[2], v[3]});
+      m.face_colors.push_back(c);
+      m.face_colors.push_back(c);
+    }
+    m.compute_normals();
+    accel::RenderScene rs(device, &m, nullptr, {});
+    scene::Scene view = sc;
+    view.render.shadows = false;
+    Image img = render::render({&view, &m, nullptr, &rs}, nullptr, false);
+    image::write_exr(image_out, img);
+    std::string png = image::preview_path(image_out);
+    image::write_png_preview(png, img, view.render.exposure);
+    std::printf("wrote %s and %s\n", image_out.c_str(), png.c_str());
+  }
   return 0;
 }
 
@@ -128,6 +230,16 @@ int main(int argc, char** argv) {
 
   auto* def = app.add_subcommand("default-scene",
                                  "Print the built-in default scene as a scene file to start from.");
+  std::string scalp_path, scalp_obj, scalp_image;
+  auto* scalp_cmd = app.add_subcommand(
+      "scalp",
+      "Write the projected scalp with its groups as an OBJ, and/or a picture of the grouping.");
+  scalp_cmd->add_option("scene", scalp_path, "Scene file; omitted: the built-in default")
+      ->check(CLI::ExistingFile);
+  scalp_cmd->add_option("-o,--output", scalp_obj,
+                        "Scalp OBJ to write (groups as g, NoHair as its own group)");
+  scalp_cmd->add_option("--image", scalp_image,
+                        "EXR (plus PNG) of the scalp quads coloured by group, NoHair dark");
   std::string info_path;
   auto* info = app.add_subcommand("info", "Model a scene and print its counts.");
   info->add_option("scene", info_path, "Scene file; omitted: the built-in default")
@@ -145,6 +257,7 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (*info) return cmd_info(info_path);
+    if (*scalp_cmd) return cmd_scalp(scalp_path, scalp_obj, scalp_image);
   } catch (const InputError& e) {
     std::fprintf(stderr, "tressel: error: %s\n", e.what());
     return 1;

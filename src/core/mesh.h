@@ -14,6 +14,7 @@ struct TriMesh {
   std::vector<Vec3> positions;
   std::vector<Vec3> normals;  ///< per vertex, unit; empty means flat shading
   std::vector<std::array<uint32_t, 3>> triangles;
+  std::vector<Vec3> face_colors;  ///< per triangle albedo; empty means the material's colour
 
   Bounds3 bounds() const;
   /// Recomputes area-weighted vertex normals.

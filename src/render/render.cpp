@@ -177,7 +177,8 @@ struct Shader {
     }
     Vec3 x = org + h.t * dir;
     Vec3 shadow_org = x + ng * (1e-4f * (1.0f + glm::length(x)));
-    const Vec3& albedo = sc.material.skin.color;
+    const Vec3& albedo =
+        mesh.face_colors.empty() ? sc.material.skin.color : mesh.face_colors[h.prim];
     Vec3 L_out = sc.render.ambient * albedo;
     for (const scene::Light& l : sc.lights) {
       LightSample ls = sample_light(l, x);

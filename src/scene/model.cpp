@@ -15,7 +15,7 @@ std::string resolve_path(const Scene& scene, const std::string& path) {
   return scene.base_dir + "/" + path;
 }
 
-Model build_model(const Scene& scene, accel::Device& device) {
+Model build_model(const Scene& scene, accel::Device& device, Stage stage) {
   Model m;
   auto t0 = std::chrono::steady_clock::now();
   if (scene.head.source == HeadSource::procedural)
@@ -28,6 +28,7 @@ Model build_model(const Scene& scene, accel::Device& device) {
   accel::MeshQuery query(device, m.head);
   m.scalp = scalp::build_scalp(scene.scalp, query);
   m.scalp_seconds = since(t0);
+  if (stage == Stage::scalp) return m;
 
   t0 = std::chrono::steady_clock::now();
   m.styled = style::comb_down(m.scalp, query, scene.style);

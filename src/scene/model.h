@@ -18,8 +18,11 @@ struct Model {
   }
 };
 
+/// How far to model: the scalp alone (for `tressel scalp`), or everything.
+enum class Stage { scalp, hair };
+
 /// Loads or builds the head, projects the scalp, styles it and samples the hair.
-Model build_model(const Scene& scene, accel::Device& device);
+Model build_model(const Scene& scene, accel::Device& device, Stage stage = Stage::hair);
 
 /// Resolves a path from the scene file against the scene's directory.
 std::string resolve_path(const Scene& scene, const std::string& path);

@@ -1,6 +1,8 @@
 #include "scene/scene.h"
 
+#include <cctype>
 #include <fstream>
+#include <set>
 #include <sstream>
 
 #include "core/error.h"
@@ -41,7 +43,14 @@ const std::string& default_scene_json() {
     "center": [0.0, 0.0, 0.0],
     "rotation_deg": [0.0, 0.0, 0.0],
     "scale": [1.0, 1.0, 1.0],
-    "region": { "hairline": 0.42, "side": 0.12, "nape": -0.4 }
+    // "default": the built-in 18-group layout for this subdivision (see `tressel info`),
+    // or a list: [ { "name": "top", "rects": [ { "face": "+Y", "i": [0, 9], "j": [0, 19] } ] } ]
+    "groups": "default",
+    // "obj": "scalp.obj" reads vertices and groups written by `tressel scalp` (and edited)
+    "no_hair": { "vertices": [], "groups": [],
+                 "spheres": [ { "center": [0.99, 0.02, -0.11], "radius": 0.22 },
+                              { "center": [-0.99, 0.02, -0.11], "radius": 0.22 } ] },
+    "max_aspect": 8.0
   },
   "style": { "length_back": 1.7, "length_front": 0.22, "clearance": 0.03 },
   "hair": { "count": 40000, "root_radius": 0.0009, "tip_radius": 0.0003 },
@@ -136,16 +145,131 @@ void read_head(ReadContext& ctx, const json* j, Head& h) {
   }
 }
 
-void read_scalp(ReadContext& ctx, const json* j, scalp::ScalpParams& s) {
+bool valid_group_name(const std::string& n) {
+  if (n.empty() || n == "NoHair" || n == "ungrouped") return false;
+  for (char c : n)
+    if (std::isspace(static_cast<unsigned char>(c))) return false;
+  return true;
+}
+
+void read_int_pair(ReadContext& ctx, const json* v, const std::string& path, int& lo, int& hi) {
+  if (!v) {
+    ctx.problem(path, "is required: [first, last] cell indices");
+    return;
+  }
+  if (!v->is_array() || v->size() != 2 || !(*v)[0].is_number_integer() ||
+      !(*v)[1].is_number_integer()) {
+    ctx.problem(path, "must be [first, last] cell indices (got " + v->dump() + ")");
+    return;
+  }
+  lo = (*v)[0].get<int>(), hi = (*v)[1].get<int>();
+  if (lo < 0 || hi < lo)
+    ctx.problem(path, "must satisfy 0 <= first <= last (got " + v->dump() + ")");
+}
+
+void read_groups(ReadContext& ctx, const json* j, scalp::ScalpParams& s) {
+  if (!j) return;
+  if (j->is_string() && j->get<std::string>() == "default") {
+    s.default_groups = true;
+    s.groups.clear();
+    return;
+  }
+  if (!j->is_array()) {
+    ctx.problem("/scalp/groups",
+                "must be \"default\" or an array of groups (got " + j->dump() + ")");
+    return;
+  }
+  s.default_groups = false;
+  s.groups.clear();
+  std::set<std::string> names;
+  for (size_t g = 0; g < j->size(); ++g) {
+    std::string path = "/scalp/groups/" + std::to_string(g);
+    scalp::LayoutGroup lg;
+    ObjectReader r(ctx, &(*j)[g], path);
+    r.string("name", lg.name);
+    if (r.ok() && !valid_group_name(lg.name))
+      ctx.problem(
+          path + "/name",
+          "must be a non-empty name without spaces, other than NoHair and ungrouped (got \"" +
+              lg.name + "\")");
+    else if (r.ok() && !names.insert(lg.name).second)
+      ctx.problem(path + "/name", "names a second group \"" + lg.name + "\"");
+    const json* rects = r.take("rects");
+    if (r.ok() && (!rects || !rects->is_array() || rects->empty())) {
+      ctx.problem(path + "/rects", "must be a non-empty array of { face, i, j } rectangles");
+    } else if (rects) {
+      for (size_t k = 0; k < rects->size(); ++k) {
+        std::string rp = path + "/rects/" + std::to_string(k);
+        scalp::LayoutRect rect;
+        ObjectReader rr(ctx, &(*rects)[k], rp);
+        rr.enumeration("face", rect.face, scalp::cube_face_names());
+        if (rr.ok()) {
+          read_int_pair(ctx, rr.take("i"), rp + "/i", rect.i0, rect.i1);
+          read_int_pair(ctx, rr.take("j"), rp + "/j", rect.j0, rect.j1);
+        }
+        lg.rects.push_back(rect);
+      }
+    }
+    s.groups.push_back(lg);
+  }
+}
+
+void read_no_hair(ReadContext& ctx, const json* j, scalp::NoHair& nh) {
+  ObjectReader r(ctx, j, "/scalp/no_hair");
+  if (const json* v = r.take("vertices")) {
+    nh.vertices.clear();
+    if (!v->is_array())
+      ctx.problem("/scalp/no_hair/vertices", "must be an array of vertex indices");
+    else
+      for (size_t i = 0; i < v->size(); ++i) {
+        if (!(*v)[i].is_number_integer())
+          ctx.problem("/scalp/no_hair/vertices/" + std::to_string(i),
+                      "must be a vertex index (got " + (*v)[i].dump() + ")");
+        else
+          nh.vertices.push_back((*v)[i].get<int64_t>());
+      }
+  }
+  if (const json* v = r.take("groups")) {
+    nh.groups.clear();
+    if (!v->is_array())
+      ctx.problem("/scalp/no_hair/groups", "must be an array of group names");
+    else
+      for (size_t i = 0; i < v->size(); ++i) {
+        if (!(*v)[i].is_string())
+          ctx.problem("/scalp/no_hair/groups/" + std::to_string(i),
+                      "must be a group name (got " + (*v)[i].dump() + ")");
+        else
+          nh.groups.push_back((*v)[i].get<std::string>());
+      }
+  }
+  if (const json* v = r.take("spheres")) {
+    nh.spheres.clear();
+    if (!v->is_array())
+      ctx.problem("/scalp/no_hair/spheres", "must be an array of { center, radius }");
+    else
+      for (size_t i = 0; i < v->size(); ++i) {
+        scalp::NoHairSphere sp;
+        ObjectReader sr(ctx, &(*v)[i], "/scalp/no_hair/spheres/" + std::to_string(i));
+        sr.vec3("center", sp.center);
+        sr.number("radius", sp.radius, 0.0f, 1e6f, true);
+        nh.spheres.push_back(sp);
+      }
+  }
+}
+
+void read_scalp(ReadContext& ctx, const json* j, scalp::ScalpParams& s,
+                const std::string& base_dir) {
   ObjectReader r(ctx, j, "/scalp");
   r.integer("subdivisions", s.subdivisions, 1, 256);
   r.vec3("center", s.center);
   r.vec3("rotation_deg", s.rotation_deg, -360.0f, 360.0f);
   r.vec3("scale", s.scale, 1e-3f, 1e3f);
-  ObjectReader g(ctx, r.take("region"), "/scalp/region");
-  g.number("hairline", s.region.hairline, -1.0f, 1.0f);
-  g.number("side", s.region.side, -1.0f, 1.0f);
-  g.number("nape", s.region.nape, -1.0f, 1.0f);
+  read_groups(ctx, r.take("groups"), s);
+  std::string obj;
+  r.string("obj", obj);
+  if (!obj.empty()) s.obj = obj[0] == '/' ? obj : base_dir + "/" + obj;
+  read_no_hair(ctx, r.take("no_hair"), s.no_hair);
+  r.number("max_aspect", s.max_aspect, 1.0f, 1e6f);
 }
 
 void read_material(ReadContext& ctx, const json* j, Material& m) {
@@ -180,7 +304,8 @@ void read_render(ReadContext& ctx, const json* j, RenderSettings& s) {
 namespace {
 
 /// Parses `text` over `s`: keys that are present replace the values in `s`.
-void parse_into(Scene& s, const std::string& text, const std::string& name) {
+void parse_into(Scene& s, const std::string& text, const std::string& name,
+                const std::string& base_dir) {
   json root;
   try {
     root = json::parse(text, nullptr, true, /*ignore_comments=*/true);
@@ -199,7 +324,7 @@ void parse_into(Scene& s, const std::string& text, const std::string& name) {
     read_camera(ctx, r.take("camera"), s.camera);
     read_lights(ctx, r.take("lights"), s.lights);
     read_head(ctx, r.take("head"), s.head);
-    read_scalp(ctx, r.take("scalp"), s.scalp);
+    read_scalp(ctx, r.take("scalp"), s.scalp, base_dir);
     {
       ObjectReader st(ctx, r.take("style"), "/style");
       st.number("length_back", s.style.length_back, 0.0f, 100.0f, true);
@@ -228,13 +353,13 @@ void parse_into(Scene& s, const std::string& text, const std::string& name) {
 
 Scene default_scene() {
   Scene s;
-  parse_into(s, default_scene_json(), "<built-in default>");
+  parse_into(s, default_scene_json(), "<built-in default>", ".");
   return s;
 }
 
 Scene parse_scene(const std::string& text, const std::string& name, const std::string& base_dir) {
   Scene s = default_scene();
-  parse_into(s, text, name);
+  parse_into(s, text, name, base_dir);
   s.source = name;
   s.base_dir = base_dir;
   return s;

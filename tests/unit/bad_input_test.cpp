@@ -6,6 +6,7 @@
 
 #include "core/error.h"
 #include "head/head.h"
+#include "scene/model.h"
 #include "scene/scene.h"
 
 using namespace tressel;
@@ -33,10 +34,14 @@ TEST(BadInput, EveryFileFailsWithItsMessage) {
     ASSERT_FALSE(expected.empty()) << p << " has no expect: line";
     std::string message;
     try {
-      if (p.extension() == ".json")
-        scene::load_scene(p.string());
-      else
+      if (p.extension() == ".json") {
+        // Problems found while building (groups, NoHair) count too.
+        scene::Scene sc = scene::load_scene(p.string());
+        accel::Device device;
+        scene::build_model(sc, device, scene::Stage::scalp);
+      } else {
         head::load_obj(p.string());
+      }
       ADD_FAILURE() << p << " was accepted";
     } catch (const InputError& e) {
       message = e.what();

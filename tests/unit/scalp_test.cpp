@@ -52,6 +52,7 @@ TEST(Scalp, ProjectedVerticesLieOnTheHead) {
   accel::MeshQuery query(device, head);
   scalp::ScalpParams params;
   params.subdivisions = 12;
+  params.no_hair.spheres.clear();
   scalp::Scalp s = scalp::build_scalp(params, query);
   const float size = glm::length(head.bounds().extent());
   ASSERT_FALSE(s.hair_quads.empty());
@@ -63,12 +64,4 @@ TEST(Scalp, ProjectedVerticesLieOnTheHead) {
     Vec3 d = glm::normalize(s.positions[v] - s.center);
     EXPECT_GT(glm::dot(d, s.directions[v]), 0.99999f);
   }
-}
-
-TEST(Scalp, HairRegionExcludesTheFaceAndIncludesTheCrown) {
-  scalp::HairRegion r;
-  EXPECT_TRUE(scalp::in_hair_region(r, Vec3(0, 1, 0)));
-  EXPECT_TRUE(scalp::in_hair_region(r, glm::normalize(Vec3(0, 0.2f, -1))));  // back of the head
-  EXPECT_FALSE(scalp::in_hair_region(r, glm::normalize(Vec3(0, 0.1f, 1))));  // the face
-  EXPECT_FALSE(scalp::in_hair_region(r, Vec3(0, -1, 0)));
 }

@@ -235,3 +235,24 @@ TEST(Groups, NoHairQuadsGrowNoHair) {
   }
   EXPECT_TRUE(m.scalp.no_hair[0]);
 }
+
+TEST(Groups, AGroupMayRunAcrossACubeEdge) {
+  // The front rows of the top face and the top rows of the front face meet
+  // along the cube edge z = +1, y = +1; together they are one 10 x 10 array.
+  scene::Scene sc = scene::default_scene();
+  scalp::LayoutGroup g{"brow_band", {{2, 15, 19, 5, 14}, {4, 5, 14, 15, 19}}};
+  sc.scalp.default_groups = false;
+  sc.scalp.groups = {g};
+  sc.scalp.no_hair = {};
+  accel::Device device;
+  scene::Model m = scene::build_model(sc, device, scene::Stage::scalp);
+  ASSERT_EQ(m.scalp.groups.size(), 1u);
+  const scalp::GroupArray& a = m.scalp.groups[0];
+  EXPECT_EQ(a.rows * a.cols, 100);
+  EXPECT_EQ(a.rows, 10);
+  // Rows run down the head: the top row is on the top face, the bottom row on the front face.
+  EXPECT_EQ(m.scalp.sphere.coords[a.quad(0, 0)].face, 2);
+  EXPECT_EQ(m.scalp.sphere.coords[a.quad(a.rows - 1, 0)].face, 4);
+  // Columns run to the viewer's right seen from the front: toward +X.
+  EXPECT_LT(m.scalp.positions[a.vertex(0, 0)].x, m.scalp.positions[a.vertex(0, a.cols)].x);
+}

@@ -25,6 +25,16 @@ TEST(ScannedHead, ScalpVerticesLieOnTheScannedSurface) {
       Vec3 cp = query.closest_point(m.scalp.positions[v]);
       ASSERT_LT(glm::length(cp - m.scalp.positions[v]), 1e-4f * size) << "vertex " << v;
     }
+  // No hair quad folds over: both triangles face away from the projection centre.
+  for (uint32_t q : m.scalp.hair_quads) {
+    const auto& v = m.scalp.sphere.quads[q];
+    const auto& P = m.scalp.positions;
+    Vec3 out = 0.25f * (P[v[0]] + P[v[1]] + P[v[2]] + P[v[3]]) - m.scalp.center;
+    EXPECT_GT(glm::dot(glm::cross(P[v[1]] - P[v[0]], P[v[2]] - P[v[0]]), out), 0.0f)
+        << m.scalp.describe_quad(q);
+    EXPECT_GT(glm::dot(glm::cross(P[v[2]] - P[v[0]], P[v[3]] - P[v[0]]), out), 0.0f)
+        << m.scalp.describe_quad(q);
+  }
   EXPECT_GT(m.strands.size(), 0u);
   // Hair clearance over the scan's ears is the styling issue's to guarantee
   // (a few samples of 96,000 dip up to 0.02 into the ear folds today).

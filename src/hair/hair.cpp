@@ -41,9 +41,13 @@ std::vector<uint32_t> allocate_by_area(const std::vector<float>& area, int count
   return n;
 }
 
-Strands make_strands(const style::Styled& styled, const HairParams& params, uint64_t seed) {
+Strands make_strands(const style::Styled& styled, const HairParams& params, uint64_t seed,
+                     float tip) {
   Strands s;
-  auto per_volume = allocate_by_area(styled.volume_area, params.count);
+  std::vector<float> weight = styled.volume_area;
+  for (size_t v = 0; v < weight.size() && v < styled.volume_density.size(); ++v)
+    weight[v] *= styled.volume_density[v];
+  auto per_volume = allocate_by_area(weight, params.count);
   // R2 sequence (Roberts 2018): the plastic-number lattice, well spread in 2D.
   const double g = 1.32471795724474602596;
   const double a1 = 1.0 / g, a2 = 1.0 / (g * g);
@@ -56,6 +60,13 @@ Strands make_strands(const style::Styled& styled, const HairParams& params, uint
             v = float(std::fmod(sv + a2 * (k + 1), 1.0));
       BezierChain c = vol.hair(u, v);
       const size_t np = c.points.size();
+      if (tip > 0) {
+        // Uneven tips (METHOD §4): each hair ends a seeded fraction of its last
+        // segment early, its end point slid back along the curve, so the hair
+        // stays exactly on its volume's curve and keeps its clearance.
+        Rng trng(seed, 0x746970ull /* "tip" */, vi, k);
+        c = style::cut_chain(c, 1.0f - tip * trng.uniform() / float(c.segments()));
+      }
       for (size_t i = 0; i < np; ++i) {
         float t =
             float(i) / float(np - 1);  // control points are equally spaced in the chain parameter
@@ -66,6 +77,7 @@ Strands make_strands(const style::Styled& styled, const HairParams& params, uint
       s.offset.push_back(uint32_t(s.points.size()));
       s.volume.push_back(uint32_t(vi));
       s.uv.push_back(Vec2(u, v));
+      s.color.push_back(vi < styled.volume_color.size() ? styled.volume_color[vi] : Vec3(-1));
     }
   }
   return s;

@@ -25,6 +25,7 @@ struct Strands {
   std::vector<uint32_t> offset{0};  ///< size hairs()+1
   std::vector<uint32_t> volume;     ///< per hair: the curly volume it grew in
   std::vector<Vec2> uv;             ///< per hair: its (u, v) in that volume
+  std::vector<Vec3> color;          ///< per hair; negative: the material's colour
 
   size_t size() const { return volume.size(); }
   size_t segments() const;
@@ -35,9 +36,12 @@ struct Strands {
 /// (largest remainder, ties broken by volume index).
 std::vector<uint32_t> allocate_by_area(const std::vector<float>& area, int count);
 
-/// Samples `params.count` hairs: (u, v) from an R2 low-discrepancy sequence with a
-/// per-volume random shift keyed by (seed, volume), so the result is the same on
-/// any thread count.
-Strands make_strands(const style::Styled& styled, const HairParams& params, uint64_t seed);
+/// Samples `params.count` hairs, shared among volumes by scalp area times their
+/// group's density: (u, v) from an R2 low-discrepancy sequence with a
+/// per-volume random shift keyed by (seed, volume), so the result is the same
+/// on any thread count. `tip` (METHOD §4 perturbation) ends each hair up to
+/// `tip` of its last segment early (seeded), so tips are uneven.
+Strands make_strands(const style::Styled& styled, const HairParams& params, uint64_t seed,
+                     float tip = 0);
 
 }  // namespace tressel::hair

@@ -40,6 +40,8 @@ accel::CurveSet make_curve_set(const hair::Strands& strands, float opacity, int 
   accel::CurveSet cs;
   splits = std::max(1, splits);
   cs.hair_opacity.assign(strands.size(), opacity);
+  cs.hair_color = strands.color;
+  cs.hair_color.resize(strands.size(), Vec3(-1));
   for (size_t h = 0; h < strands.size(); ++h) {
     BezierChain c = strands.chain(h);
     const int n = c.segments();
@@ -152,7 +154,8 @@ struct Shader {
     T = len > 0 ? T / len : glm::normalize(glm::cross(dir, Vec3(0, 1, 0)) + Vec3(1e-3f));
     Vec3 x = org + h.t * dir;
     uint32_t hair = cs.segment_hair[h.prim];
-    const scene::KajiyaKay& m = sc.material.hair;
+    scene::KajiyaKay m = sc.material.hair;
+    if (hair < cs.hair_color.size() && cs.hair_color[hair].x >= 0) m.color = cs.hair_color[hair];
     Vec3 L_out = sc.render.ambient * m.color;
     for (const scene::Light& l : sc.lights) {
       LightSample ls = sample_light(l, x);

@@ -31,11 +31,11 @@ Model build_model(const Scene& scene, accel::Device& device, Stage stage) {
   if (stage == Stage::scalp) return m;
 
   t0 = std::chrono::steady_clock::now();
-  m.styled = style::comb_down(m.scalp, query, scene.style);
+  m.styled = style::build(m.scalp, query, scene.style, scene.seed);
   m.style_seconds = since(t0);
 
   t0 = std::chrono::steady_clock::now();
-  m.strands = hair::make_strands(m.styled, scene.hair, scene.seed);
+  m.strands = hair::make_strands(m.styled, scene.hair, scene.seed, scene.style.perturb.tip);
   m.hair_seconds = since(t0);
   return m;
 }

@@ -52,7 +52,28 @@ const std::string& default_scene_json() {
                               { "center": [-0.99, 0.02, -0.11], "radius": 0.22 } ] },
     "max_aspect": 8.0
   },
-  "style": { "length_back": 1.7, "length_front": 0.22, "clearance": 0.03 },
+  "style": {
+    "clearance": 0.03,
+    // Per group: length, length_variation, density, color, corner_rotation_deg;
+    // "default" applies to every group without an entry of its own.
+    "groups": {
+      "default": { "length": 1.7, "length_variation": 0.06, "density": 1.0 },
+      "top_front_left": { "length": 0.95 },
+      "top_front_right": { "length": 0.95 },
+      "forehead_left": { "length": 0.45 },
+      "forehead_right": { "length": 0.45 },
+      "side_left_front": { "length": 1.3 },
+      "side_right_front": { "length": 1.3 }
+    },
+    "whorls": [ { "groups": ["crown_left", "crown_right", "top_front_left", "top_front_right"], "amount": 0.8 } ],
+    "partings": [],
+    "lifts": [ { "left": "forehead_left", "right": "forehead_right", "angle_deg": 25 } ],
+    "cuts": [ { "groups": ["top_front_left", "top_front_right", "forehead_left", "forehead_right"],
+                "kind": "angle", "angle_deg": 20 } ],
+    "sideburns": [ { "groups": ["sideburn_left", "sideburn_right"], "length": 0.3, "clearance": 0.008 } ],
+    "tip_curls": [],
+    "perturb": { "direction_deg": 2.0, "tip": 0.2 }
+  },
   "hair": { "count": 40000, "root_radius": 0.0009, "tip_radius": 0.0003 },
   "material": {
     "hair": {
@@ -299,6 +320,161 @@ void read_render(ReadContext& ctx, const json* j, RenderSettings& s) {
   r.integer("curve_splits", s.curve_splits, 1, 16);
 }
 
+std::vector<std::string> read_names(ReadContext& ctx, const json* v, const std::string& path) {
+  std::vector<std::string> out;
+  if (!v) {
+    ctx.problem(path, "is required: an array of group names");
+    return out;
+  }
+  if (!v->is_array() || v->empty()) {
+    ctx.problem(path, "must be a non-empty array of group names (got " + v->dump() + ")");
+    return out;
+  }
+  for (size_t i = 0; i < v->size(); ++i) {
+    if (!(*v)[i].is_string())
+      ctx.problem(path + "/" + std::to_string(i),
+                  "must be a group name (got " + (*v)[i].dump() + ")");
+    else
+      out.push_back((*v)[i].get<std::string>());
+  }
+  return out;
+}
+
+/// Reads an array of objects at `key` into `list` (replacing it), calling
+/// f(reader, path) for each element.
+template <class T, class F>
+void read_list(ReadContext& ctx, ObjectReader& parent, const char* key, const std::string& path,
+               std::vector<T>& list, F&& f) {
+  const json* v = parent.take(key);
+  if (!v) return;
+  list.clear();
+  if (!v->is_array()) {
+    ctx.problem(path, "must be an array (got " + std::string(v->type_name()) + ")");
+    return;
+  }
+  for (size_t i = 0; i < v->size(); ++i) {
+    std::string p = path + "/" + std::to_string(i);
+    ObjectReader r(ctx, &(*v)[i], p);
+    if (r.ok()) f(r, p);
+  }
+}
+
+void read_group_style(ReadContext& ctx, const json* j, const std::string& path,
+                      style::GroupStyle& g) {
+  ObjectReader r(ctx, j, path);
+  r.number("length", g.length, 0.0f, 100.0f, true);
+  r.number("length_variation", g.length_variation, 0.0f, 0.9f);
+  r.number("density", g.density, 0.0f, 100.0f);
+  r.vec3("color", g.color, 0.0f, 1.0f);
+  if (const json* v = r.take("corner_rotation_deg")) {
+    bool ok = v->is_array() && v->size() == 4;
+    for (size_t k = 0; ok && k < 4; ++k)
+      ok = (*v)[k].is_array() && (*v)[k].size() == 2 && (*v)[k][0].is_number() &&
+           (*v)[k][1].is_number();
+    if (!ok) {
+      ctx.problem(path + "/corner_rotation_deg",
+                  "must be 4 pairs [about_vertical, tilt_down] in degrees, for corners (0,0), "
+                  "(0,cols), (rows,0), "
+                  "(rows,cols) (got " +
+                      v->dump() + ")");
+    } else {
+      for (size_t k = 0; k < 4; ++k) {
+        Vec2 a((*v)[k][0].get<float>(), (*v)[k][1].get<float>());
+        if (std::fabs(a.x) > 180 || std::fabs(a.y) > 180)
+          ctx.problem(path + "/corner_rotation_deg/" + std::to_string(k),
+                      "angles must be in [-180, 180] (got " + (*v)[k].dump() + ")");
+        else
+          g.corner_rotation_deg[k] = a;
+      }
+    }
+  }
+}
+
+void read_style(ReadContext& ctx, const json* j, style::StyleParams& s) {
+  ObjectReader r(ctx, j, "/style");
+  r.number("clearance", s.clearance, 0.0f, 1.0f);
+  if (const json* g = r.take("groups")) {
+    if (!g->is_object()) {
+      ctx.problem("/style/groups",
+                  "must be an object of group names (got " + std::string(g->type_name()) + ")");
+    } else {
+      s.groups.clear();
+      if (g->contains("default"))
+        read_group_style(ctx, &(*g)["default"], "/style/groups/default", s.base);
+      for (auto it = g->begin(); it != g->end(); ++it) {
+        if (it.key() == "default") continue;
+        style::GroupStyle gs = s.base;
+        read_group_style(ctx, &it.value(), "/style/groups/" + it.key(), gs);
+        s.groups[it.key()] = gs;
+      }
+    }
+  }
+  read_list(ctx, r, "whorls", "/style/whorls", s.whorls,
+            [&](ObjectReader& o, const std::string& p) {
+              style::Whorl w;
+              w.groups = read_names(ctx, o.take("groups"), p + "/groups");
+              o.number("amount", w.amount, 0.0f, 1.0f);
+              s.whorls.push_back(w);
+            });
+  auto read_parting = [&](ObjectReader& o, const std::string& p, bool lift) {
+    style::Parting pt;
+    o.string("left", pt.left);
+    o.string("right", pt.right);
+    if (pt.left.empty()) ctx.problem(p + "/left", "is required: a group name");
+    if (pt.right.empty()) ctx.problem(p + "/right", "is required: a group name");
+    if (lift) {
+      float a = 30;
+      o.number("angle_deg", a, -90.0f, 90.0f);
+      pt.front_deg = pt.rear_deg = a;
+    } else {
+      o.number("front_deg", pt.front_deg, -180.0f, 180.0f);
+      o.number("rear_deg", pt.rear_deg, -180.0f, 180.0f);
+    }
+    return pt;
+  };
+  read_list(ctx, r, "partings", "/style/partings", s.partings,
+            [&](ObjectReader& o, const std::string& p) {
+              s.partings.push_back(read_parting(o, p, false));
+            });
+  read_list(ctx, r, "lifts", "/style/lifts", s.lifts, [&](ObjectReader& o, const std::string& p) {
+    s.lifts.push_back(read_parting(o, p, true));
+  });
+  read_list(ctx, r, "cuts", "/style/cuts", s.cuts, [&](ObjectReader& o, const std::string& p) {
+    style::Cut c;
+    c.groups = read_names(ctx, o.take("groups"), p + "/groups");
+    o.enumeration("kind", c.kind, style::cut_kind_names());
+    if (c.kind == style::CutKind::plane) {
+      o.vec3("point", c.point);
+      o.vec3("normal", c.normal);
+      if (glm::length(c.normal) < 1e-6f) ctx.problem(p + "/normal", "must not be zero");
+    } else if (c.kind == style::CutKind::angle) {
+      o.number("angle_deg", c.angle_deg, -89.0f, 89.0f);
+    } else {
+      o.number("length", c.length, 0.0f, 100.0f, true);
+    }
+    s.cuts.push_back(c);
+  });
+  read_list(ctx, r, "sideburns", "/style/sideburns", s.sideburns,
+            [&](ObjectReader& o, const std::string& p) {
+              style::Sideburns sb;
+              sb.groups = read_names(ctx, o.take("groups"), p + "/groups");
+              o.number("length", sb.length, 0.0f, 10.0f, true);
+              o.number("clearance", sb.clearance, 0.0f, 1.0f);
+              s.sideburns.push_back(sb);
+            });
+  read_list(ctx, r, "tip_curls", "/style/tip_curls", s.tip_curls,
+            [&](ObjectReader& o, const std::string& p) {
+              style::TipCurl tc;
+              tc.groups = read_names(ctx, o.take("groups"), p + "/groups");
+              o.number("amount", tc.amount, -2.0f, 2.0f);
+              o.number("length", tc.length, 0.0f, 10.0f, true);
+              s.tip_curls.push_back(tc);
+            });
+  ObjectReader pr(ctx, r.take("perturb"), "/style/perturb");
+  pr.number("direction_deg", s.perturb.direction_deg, 0.0f, 45.0f);
+  pr.number("tip", s.perturb.tip, 0.0f, 1.0f);
+}
+
 }  // namespace
 
 namespace {
@@ -325,12 +501,7 @@ void parse_into(Scene& s, const std::string& text, const std::string& name,
     read_lights(ctx, r.take("lights"), s.lights);
     read_head(ctx, r.take("head"), s.head);
     read_scalp(ctx, r.take("scalp"), s.scalp, base_dir);
-    {
-      ObjectReader st(ctx, r.take("style"), "/style");
-      st.number("length_back", s.style.length_back, 0.0f, 100.0f, true);
-      st.number("length_front", s.style.length_front, 0.0f, 100.0f, true);
-      st.number("clearance", s.style.clearance, 0.0f, 1.0f);
-    }
+    read_style(ctx, r.take("style"), s.style);
     {
       ObjectReader h(ctx, r.take("hair"), "/hair");
       h.integer("count", s.hair.count, 0, 20000000);

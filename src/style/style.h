@@ -1,7 +1,13 @@
-// The basic hairstyle (METHOD §3): the combed-down edge-line model, start
-// directions from scalp normals, one curly volume per hair quad.
+// Hairstyling (METHOD §3-§4): the combed-down edge-line model, group
+// interpolation of start directions, and the barber's operations - whorl,
+// partings, lift, cut, sideburns, tip curl, perturbation - producing one curly
+// volume per hair quad.
 #pragma once
 
+#include <array>
+#include <functional>
+#include <map>
+#include <string>
 #include <vector>
 
 #include "accel/accel.h"
@@ -22,28 +28,140 @@ struct Ellipse {
 /// centre, a the mean horizontal reach at that height, b the reach straight up.
 Ellipse fit_ellipse(const accel::MeshQuery& head, const Vec3& center);
 
-/// Parameters of the combed-down style. Lengths are arc lengths in world units.
-struct StyleParams {
-  float length_back = 1.6f;   ///< hair length at the back of the head
-  float length_front = 0.6f;  ///< at the face; in between it blends with azimuth
-  float clearance = 0.03f;    ///< the edge curves keep at least this distance from the head
+/// The combed-down model curve for start direction `dir` (METHOD §3): two cubic
+/// segments, C1 at the join, in the frame of the ellipse (root on the ellipse),
+/// in the vertical plane of the direction's azimuth. The arc starts at the
+/// ellipse point whose normal has the direction's elevation, or at elevation
+/// `min_theta` (radians; the root's own height) if that is higher.
+BezierChain model_curve(const Ellipse& e, const Vec3& dir, float length, float clearance,
+                        float min_theta = -kPi / 2);
+
+/// Per-group settings. Lengths are arc lengths in world units (1 = 10 cm).
+struct GroupStyle {
+  float length = 1.6f;  ///< hair length
+  float length_variation =
+      0.0f;              ///< each edge curve's length varies by up to this fraction (seeded)
+  float density = 1.0f;  ///< hairs per scalp area, relative to the other groups
+  Vec3 color{-1.0f};     ///< hair colour; negative: the material's
+  /// Extra rotation of the four corner start directions, corners (0,0), (0,cols),
+  /// (rows,0), (rows,cols): x = about the vertical (degrees, counter-clockwise
+  /// seen from above), y = tilt toward "down" on the head (degrees).
+  std::array<Vec2, 4> corner_rotation_deg{};
 };
 
-/// The combed-down model curve for start direction `dir` (METHOD §3): two cubic
-/// segments, C1 at the join, in the frame of the ellipse (root on the ellipse).
-BezierChain model_curve(const Ellipse& e, const Vec3& dir, float length, float clearance);
+/// Whorl (crown): rotate the groups' corner directions about the vertical
+/// toward their group's mean azimuth; amount 1 makes them parallel.
+struct Whorl {
+  std::vector<std::string> groups;
+  float amount = 1.0f;
+};
 
-/// Result of styling: one curly volume per hair quad of the scalp.
+/// Parting (and lift): the corner directions of two adjacent groups on their
+/// shared line are rotated outward, away from the line: the front end (nearer
+/// the face) by front_deg, the rear end by rear_deg. A parting rotates about
+/// the line (top parting: 90 / 0; side parting: an angle / 90). A lift turns
+/// the directions up and outward (toward the vertical plus the group's side),
+/// by the same angle at both ends, so the hair sweeps aside and shows the face.
+struct Parting {
+  std::string left, right;
+  float front_deg = 90.0f, rear_deg = 0.0f;
+};
+
+enum class CutKind { plane, angle, length };
+const std::vector<std::string>& cut_kind_names();
+
+/// Cut (METHOD §4): every edge curve of the groups is subdivided by de Casteljau
+/// where it first reaches the cut and keeps its root side. plane: through
+/// `point` with `normal` (the kept side is the roots'); angle: the elevation
+/// seen from the head ellipse's centre, degrees (hair ends where it falls below
+/// it); length: arc length from the root.
+struct Cut {
+  std::vector<std::string> groups;
+  CutKind kind = CutKind::plane;
+  Vec3 point{0}, normal{0, 1, 0};
+  float angle_deg = 0, length = 1;
+};
+
+/// Sideburns: the groups' hair lies flat against the face, combed straight down
+/// along the skin at `clearance`, `length` long.
+struct Sideburns {
+  std::vector<std::string> groups;
+  float length = 0.35f;
+  float clearance = 0.008f;
+};
+
+/// Tip curl: a cubic appended to every edge curve of the groups, C1 with it,
+/// bending toward the head (amount > 0, inward) or away (amount < 0) by
+/// |amount| times its length.
+struct TipCurl {
+  std::vector<std::string> groups;
+  float amount = 0.5f;
+  float length = 0.4f;
+};
+
+/// Seeded perturbation: corner directions rotated by up to direction_deg; each
+/// hair's tip slid back along its curve by up to `tip` of its last segment, so
+/// tips are uneven (moving tips back keeps the volumes from intersecting and
+/// the hair outside the head).
+struct Perturb {
+  float direction_deg = 0.0f;
+  float tip = 0.0f;
+};
+
+struct StyleParams {
+  /// Every edge curve keeps this distance from the head, hairs between edge
+  /// curves half of it; both ramp in from 0 over the first 0.1 (1 cm) from the root.
+  float clearance = 0.03f;
+  GroupStyle base;                           ///< for groups without their own entry
+  std::map<std::string, GroupStyle> groups;  ///< complete settings of named groups
+  std::vector<Whorl> whorls;
+  std::vector<Parting> partings;
+  std::vector<Parting> lifts;
+  std::vector<Cut> cuts;
+  std::vector<Sideburns> sideburns;
+  std::vector<TipCurl> tip_curls;
+  Perturb perturb;
+};
+
+/// One curly volume per hair quad, with where it came from.
 struct Styled {
   Ellipse ellipse;
   std::vector<CurlyVolume> volumes;
-  std::vector<uint32_t> volume_quad;  ///< scalp quad of each volume
-  std::vector<float> volume_area;     ///< scalp area of each volume's quad
+  /// The same volumes before cuts and tip curls: each cut edge curve is the
+  /// de Casteljau cut of its counterpart here.
+  std::vector<CurlyVolume> uncut_volumes;
+  std::vector<uint32_t> volume_quad;            ///< scalp quad
+  std::vector<uint32_t> volume_group;           ///< index into scalp.groups
+  std::vector<std::array<int, 2>> volume_cell;  ///< (row, column) in the group's array
+  std::vector<std::array<uint32_t, 4>>
+      volume_corners;  ///< scalp vertices of edge[0..3]: (r,c), (r,c+1), (r+1,c), (r+1,c+1)
+  std::vector<float> volume_area;     ///< scalp area of the quad
+  std::vector<float> volume_density;  ///< relative density of its group
+  std::vector<Vec3> volume_color;     ///< negative: the material's
+  /// Per group: the four corner start directions after every operation,
+  /// corners (0,0), (0,cols), (rows,0), (rows,cols).
+  std::vector<std::array<Vec3, 4>> corner_directions;
+  /// Per group: the start direction at each array vertex, (rows+1) x (cols+1).
+  std::vector<std::vector<Vec3>> directions;
+  /// Quads whose corners diverged so far (> 45 degrees) that they were given
+  /// curves of their own, combed along their centre (a whorl was needed there).
+  size_t own_curve_quads = 0;
 };
 
-/// Grows the combed-down style on every hair quad: the model curve at each
-/// vertex, placed at the vertex and corrected so it stays outside the head.
-Styled comb_down(const scalp::Scalp& scalp, const accel::MeshQuery& head,
-                 const StyleParams& params);
+/// Styles every group (METHOD §3-§4). Throws InputError for operations that
+/// name unknown groups, groups that share no line, and cuts no hair reaches.
+Styled build(const scalp::Scalp& scalp, const accel::MeshQuery& head, const StyleParams& params,
+             uint64_t seed);
+
+/// Cuts a chain at chain parameter t (de Casteljau) keeping [0, t], with as
+/// many segments as before (the last kept piece is halved as often as needed).
+/// `ranges`, if given, receives the original chain parameters each segment covers.
+BezierChain cut_chain(const BezierChain& c, float t,
+                      std::vector<std::pair<float, float>>* ranges = nullptr);
+
+/// The first chain parameter where f(point) changes sign from its value at the
+/// root (bisection after a scan of `steps`), or -1 if it never does.
+float first_crossing(const BezierChain& c, const std::function<float(const Vec3&)>& f,
+                     int steps = 64);
 
 }  // namespace tressel::style

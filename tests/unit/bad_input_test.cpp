@@ -38,7 +38,7 @@ TEST(BadInput, EveryFileFailsWithItsMessage) {
         // Problems found while building (groups, NoHair) count too.
         scene::Scene sc = scene::load_scene(p.string());
         accel::Device device;
-        scene::build_model(sc, device, scene::Stage::scalp);
+        scene::build_model(sc, device);
       } else {
         head::load_obj(p.string());
       }

@@ -65,5 +65,23 @@ JSON
 [ $rc -eq 1 ] && grep -q "group 'crown_left'" "$work/err" && grep -q "group 'crown_right'" "$work/err"; check "a regrouped OBJ that breaks two arrays names both groups" $?
 [ ! -e "$work/broken.exr" ]; check "no output after a bad scalp OBJ" $?
 
+# Interchange: export, then render the exported cyHair file as hair made elsewhere.
+echo '{ "hair": { "count": 2000 } }' >"$work/small.json"
+"$tressel" export "$work/small.json" -o "$work/h.hair" >/dev/null; check "export .hair" $?
+for ext in usda ply txt pbrt volumes.obj texels.obj; do
+  "$tressel" export "$work/small.json" -o "$work/h.$ext" >/dev/null && [ -s "$work/h.$ext" ]; check "export .$ext" $?
+done
+cat >"$work/fromfile.json" <<JSON
+{ "hair": { "source": "file", "path": "h.hair" }, "render": { "width": 32, "height": 32, "spp": 1, "curve_splits": 1 } }
+JSON
+"$tressel" render "$work/fromfile.json" -o "$work/fromfile.exr" >"$work/stats" 2>/dev/null; check "render hair read from a .hair file" $?
+grep -q 'hairs           2000' "$work/stats"; check "all 2000 hairs read back" $?
+"$tressel" export "$work/small.json" -o "$work/h.abc" 2>"$work/err"; rc=$?
+[ $rc -eq 1 ] && grep -q 'unknown format' "$work/err"; check "unknown export format is rejected" $?
+head -c 100 "$work/h.hair" >"$work/short.hair"
+sed 's/h.hair/short.hair/' "$work/fromfile.json" >"$work/short.json"
+"$tressel" render "$work/short.json" -o "$work/short.exr" 2>"$work/err"; rc=$?
+[ $rc -eq 1 ] && grep -q 'short.hair: truncated' "$work/err" && [ ! -e "$work/short.exr" ]; check "a truncated .hair file fails with its message" $?
+
 echo "cli: $pass passed, $fail failed"
 [ $fail -eq 0 ]

@@ -10,6 +10,7 @@
 
 #include "accel/accel.h"
 #include "core/error.h"
+#include "hair/export.h"
 #include "image/image_io.h"
 #include "render/render.h"
 #include "scene/model.h"
@@ -134,8 +135,10 @@ int cmd_info(const std::string& path) {
   }
   std::printf("hair quads      %zu\n", s.hair_quads.size());
   std::printf("curly volumes   %zu\n", model.styled.volumes.size());
-  std::printf("hairs           %zu\n", model.strands.size());
+  std::printf("hairs           %zu%s\n", model.strands.size(),
+              sc.hair_file.path.empty() ? "" : " (from the hair file)");
   std::printf("curve segments  %zu\n", model.strands.segments());
+  std::printf("straight texels %zu\n", hair::straight_texels(model.styled).size());
   return 0;
 }
 
@@ -150,6 +153,34 @@ Vec3 group_color(size_t g) {
            : h < 5 ? Vec3(x, 0, 1)
                    : Vec3(1, 0, x);
   return 0.15f + 0.7f * c;
+}
+
+int cmd_export(const std::string& path, const std::string& out, int samples) {
+  if (out.empty())
+    throw InputError(
+        "export: give -o FILE (.hair, .usda, .ply, .txt, .pbrt, .volumes.obj, .texels.obj)");
+  hair::Format format = hair::format_for(out);
+  scene::Scene sc = load(path);
+  accel::Device device(sc.render.threads);
+  scene::Model model = scene::build_model(sc, device);
+  if ((format == hair::Format::volumes_obj || format == hair::Format::texels_obj) &&
+      model.styled.volumes.empty())
+    throw InputError("export " + out +
+                     ": the scene's hair comes from a file and has no curly volumes");
+  if (format == hair::Format::volumes_obj) {
+    hair::write_volumes_obj(out, model.styled, samples);
+    std::printf("wrote %s: %zu curly volumes\n", out.c_str(), model.styled.volumes.size());
+  } else if (format == hair::Format::texels_obj) {
+    auto texels = hair::straight_texels(model.styled);
+    hair::write_texels_obj(out, texels);
+    std::printf("wrote %s: %zu straight texels from %zu volumes\n", out.c_str(), texels.size(),
+                model.styled.volumes.size());
+  } else {
+    hair::write_strands(out, format, model.strands, samples);
+    std::printf("wrote %s: %zu hairs, %zu Bezier segments\n", out.c_str(), model.strands.size(),
+                model.strands.segments());
+  }
+  return 0;
 }
 
 int cmd_scalp(const std::string& path, const std::string& obj_out, const std::string& image_out) {
@@ -240,6 +271,20 @@ int main(int argc, char** argv) {
                         "Scalp OBJ to write (groups as g, NoHair as its own group)");
   scalp_cmd->add_option("--image", scalp_image,
                         "EXR (plus PNG) of the scalp quads coloured by group, NoHair dark");
+  std::string export_path, export_out;
+  int export_samples = 8;
+  auto* export_cmd =
+      app.add_subcommand("export",
+                         "Write the hair for other tools, chosen by extension: .hair (cyHair), "
+                         ".usda, .ply, .txt (Mitsuba 3), .pbrt, .volumes.obj, .texels.obj.");
+  export_cmd->add_option("scene", export_path, "Scene file; omitted: the built-in default")
+      ->check(CLI::ExistingFile);
+  export_cmd->add_option("-o,--output", export_out, "File to write")->required();
+  export_cmd
+      ->add_option(
+          "--samples", export_samples,
+          "Polyline points per Bezier segment (.hair) or sections per volume (.volumes.obj), 1..64")
+      ->check(CLI::Range(1, 64));
   std::string info_path;
   auto* info = app.add_subcommand("info", "Model a scene and print its counts.");
   info->add_option("scene", info_path, "Scene file; omitted: the built-in default")
@@ -258,6 +303,7 @@ int main(int argc, char** argv) {
     }
     if (*info) return cmd_info(info_path);
     if (*scalp_cmd) return cmd_scalp(scalp_path, scalp_obj, scalp_image);
+    if (*export_cmd) return cmd_export(export_path, export_out, export_samples);
   } catch (const InputError& e) {
     std::fprintf(stderr, "tressel: error: %s\n", e.what());
     return 1;

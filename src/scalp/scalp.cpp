@@ -13,6 +13,7 @@
 #include <string>
 #include <tuple>
 
+#include "core/atomic_file.h"
 #include "core/error.h"
 
 namespace tressel::scalp {
@@ -404,13 +405,7 @@ Scalp build_scalp(const ScalpParams& params, const accel::MeshQuery& head) {
 }
 
 void write_scalp_obj(const std::string& path, const Scalp& s) {
-  auto slash = path.find_last_of('/');
-  std::string tmp = (slash == std::string::npos ? std::string() : path.substr(0, slash + 1)) + "." +
-                    path.substr(slash == std::string::npos ? 0 : slash + 1) + ".tmp" +
-                    std::to_string(getpid());
-  {
-    std::ofstream out(tmp);
-    if (!out) throw ExternalError("cannot write " + path);
+  write_file_atomically(path, false, [&](std::ostream& out) {
     out << "# Tressel scalp: " << s.positions.size() << " vertices, " << s.sphere.quads.size()
         << " quads, " << s.groups.size() << " groups.\n"
         << "# Edit the groups (g) in a modeling tool and read it back with \"scalp\": { \"obj\": "
@@ -456,12 +451,7 @@ void write_scalp_obj(const std::string& path, const Scalp& s) {
     out << "g NoHair\n";
     for (size_t v = 0; v < s.positions.size(); ++v)
       if (s.no_hair[v] && !covered[v]) out << "p " << v + 1 << "\n";
-    if (!out) throw ExternalError("cannot write " + path);
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    throw ExternalError("cannot rename " + tmp + " to " + path);
-  }
+  });
 }
 
 }  // namespace tressel::scalp

@@ -2,6 +2,8 @@
 
 #include <chrono>
 
+#include "hair/export.h"
+
 namespace tressel::scene {
 
 namespace {
@@ -23,6 +25,20 @@ Model build_model(const Scene& scene, accel::Device& device, Stage stage) {
   else
     m.head = head::load_obj(resolve_path(scene, scene.head.path), scene.head.transform);
   m.head_seconds = since(t0);
+
+  if (!scene.hair_file.path.empty()) {
+    // Hair made elsewhere: no scalp and no style, the file's strands as they are.
+    t0 = std::chrono::steady_clock::now();
+    hair::Polylines p = hair::read_cyhair(scene.hair_file.path);
+    const head::MeshTransform& xf = scene.hair_file.transform;
+    Mat3 rot = rotation_xyz_degrees(xf.rotation_deg);
+    for (Vec3& q : p.points) q = xf.translation + rot * (q * xf.scale);
+    for (float& w : p.thickness) w *= xf.scale;
+    p.default_thickness *= xf.scale;
+    m.strands = hair::strands_from_polylines(p, scene.hair_file.use_colors);
+    m.hair_seconds = since(t0);
+    return m;
+  }
 
   t0 = std::chrono::steady_clock::now();
   accel::MeshQuery query(device, m.head);

@@ -507,6 +507,24 @@ void parse_into(Scene& s, const std::string& text, const std::string& name,
       h.integer("count", s.hair.count, 0, 20000000);
       h.number("root_radius", s.hair.root_radius, 0.0f, 1.0f, true);
       h.number("tip_radius", s.hair.tip_radius, 0.0f, 1.0f, true);
+      std::string source = s.hair_file.path.empty() ? "generated" : "file";
+      static const std::vector<std::string> sources{"generated", "file"};
+      int which = source == "file";
+      h.enumeration("source", which, sources);
+      if (which == 1) {
+        h.string("path", s.hair_file.path);
+        if (h.ok() && s.hair_file.path.empty())
+          ctx.problem("/hair/path", "is required when /hair/source is \"file\"");
+        else if (!s.hair_file.path.empty() && s.hair_file.path[0] != '/')
+          s.hair_file.path = base_dir + "/" + s.hair_file.path;
+        ObjectReader t(ctx, h.take("transform"), "/hair/transform");
+        t.number("scale", s.hair_file.transform.scale, 0.0f, 1e6f, true);
+        t.vec3("rotation_deg", s.hair_file.transform.rotation_deg, -360.0f, 360.0f);
+        t.vec3("translation", s.hair_file.transform.translation);
+        h.boolean("use_colors", s.hair_file.use_colors);
+      } else {
+        s.hair_file.path.clear();
+      }
     }
     read_material(ctx, r.take("material"), s.material);
     read_render(ctx, r.take("render"), s.render);

@@ -81,6 +81,14 @@ struct RenderSettings {
   int curve_splits = 4;   ///< exact de Casteljau pieces per segment in the BVH (speed only)
 };
 
+/// Hair made elsewhere: a cyHair (.hair) file rendered instead of the styled
+/// hair, placed by `transform` (p_world = translation + rotation(p * scale)).
+struct HairFile {
+  std::string path;  ///< empty: generate hair from the style; relative to the scene file
+  head::MeshTransform transform;
+  bool use_colors = true;  ///< the file's colours (first point of each hair) over the material's
+};
+
 struct Output {
   std::string path = "tressel.exr";
   bool preview = true;  ///< also write <path without .exr>.png
@@ -94,6 +102,7 @@ struct Scene {
   scalp::ScalpParams scalp;
   style::StyleParams style;
   hair::HairParams hair;
+  HairFile hair_file;
   Material material;
   RenderSettings render;
   Output output;

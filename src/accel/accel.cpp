@@ -106,6 +106,18 @@ static void init_ray(RTCRayHit& rh, const Vec3& o, const Vec3& d, float tnear, f
   rh.hit.Ng_x = rh.hit.Ng_y = rh.hit.Ng_z = 0;
 }
 
+static std::optional<Hit> to_hit(const RTCRayHit& rh);
+
+/// The closest hit of one ray in `scene` (shared by the modeling and render scenes).
+static std::optional<Hit> closest_hit(void* scene, const Vec3& o, const Vec3& d, float tnear, float tfar) {
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  RTCRayHit rh;
+  init_ray(rh, o, d, tnear, tfar);
+  rtcIntersect1(static_cast<RTCScene>(scene), &ctx, &rh);
+  return to_hit(rh);
+}
+
 static std::optional<Hit> to_hit(const RTCRayHit& rh) {
   if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return std::nullopt;
   Hit h;
@@ -143,12 +155,7 @@ MeshQuery::~MeshQuery() {
 
 std::optional<Hit> MeshQuery::intersect(const Vec3& o, const Vec3& d, float tnear,
                                         float tfar) const {
-  RTCIntersectContext ctx;
-  rtcInitIntersectContext(&ctx);
-  RTCRayHit rh;
-  init_ray(rh, o, d, tnear, tfar);
-  rtcIntersect1(static_cast<RTCScene>(scene_), &ctx, &rh);
-  return to_hit(rh);
+  return closest_hit(scene_, o, d, tnear, tfar);
 }
 
 std::optional<Vec3> MeshQuery::outermost_hit(const Vec3& center, const Vec3& dir) const {
@@ -316,12 +323,7 @@ RenderScene::~RenderScene() {
 
 std::optional<Hit> RenderScene::intersect(const Vec3& o, const Vec3& d, float tnear,
                                           float tfar) const {
-  RTCIntersectContext ctx;
-  rtcInitIntersectContext(&ctx);
-  RTCRayHit rh;
-  init_ray(rh, o, d, tnear, tfar);
-  rtcIntersect1(static_cast<RTCScene>(scene_), &ctx, &rh);
-  return to_hit(rh);
+  return closest_hit(scene_, o, d, tnear, tfar);
 }
 
 float RenderScene::transmittance(const Vec3& o, const Vec3& d, float tnear, float tfar,

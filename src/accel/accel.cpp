@@ -109,7 +109,8 @@ static void init_ray(RTCRayHit& rh, const Vec3& o, const Vec3& d, float tnear, f
 static std::optional<Hit> to_hit(const RTCRayHit& rh);
 
 /// The closest hit of one ray in `scene` (shared by the modeling and render scenes).
-static std::optional<Hit> closest_hit(void* scene, const Vec3& o, const Vec3& d, float tnear, float tfar) {
+static std::optional<Hit> closest_hit(void* scene, const Vec3& o, const Vec3& d, float tnear,
+                                      float tfar) {
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
   RTCRayHit rh;

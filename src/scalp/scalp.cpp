@@ -91,20 +91,22 @@ std::vector<LayoutGroup> default_layout(int n) {
       {"top_front_right", {rect(PY, 0.5f, 1, 0, 0.5f)}},
       {"crown_left", {rect(PY, 0, 0.5f, 0.5f, 1)}},
       {"crown_right", {rect(PY, 0, 0.5f, 0, 0.5f)}},
-      {"forehead_right", {rect(PZ, 0, 0.5f, 0.75f, 1)}},  // +Z: i toward +X, j up
-      {"forehead_left", {rect(PZ, 0.5f, 1, 0.75f, 1)}},
-      {"side_left_front", {rect(PX, 0.55f, 1, 0.5f, 1)}},  // +X: i up, j toward the face
-      {"side_left_back", {rect(PX, 0.55f, 1, 0, 0.5f)}},
-      {"sideburn_left", {rect(PX, 0.3f, 0.55f, 0.65f, 0.8f)}},
-      {"nape_left", {rect(PX, 0.25f, 0.55f, 0, 0.3f)}},
-      {"side_right_front", {rect(NX, 0.5f, 1, 0.55f, 1)}},  // -X: i toward the face, j up
-      {"side_right_back", {rect(NX, 0, 0.5f, 0.55f, 1)}},
-      {"sideburn_right", {rect(NX, 0.65f, 0.8f, 0.3f, 0.55f)}},
-      {"nape_right", {rect(NX, 0, 0.3f, 0.25f, 0.55f)}},
+      {"temple_right", {rect(PZ, 0, 0.25f, 0.8f, 1)}},  // +Z: i toward +X, j up
+      {"forehead_right", {rect(PZ, 0.25f, 0.5f, 0.8f, 1)}},
+      {"forehead_left", {rect(PZ, 0.5f, 0.75f, 0.8f, 1)}},
+      {"temple_left", {rect(PZ, 0.75f, 1, 0.8f, 1)}},
+      {"side_left_front", {rect(PX, 0.65f, 1, 0.5f, 1)}},  // +X: i up, j toward the face
+      {"side_left_back", {rect(PX, 0.65f, 1, 0, 0.5f)}},
+      {"sideburn_left", {rect(PX, 0.35f, 0.65f, 0.65f, 0.8f)}},
+      {"nape_left", {rect(PX, 0.35f, 0.6f, 0, 0.3f)}},
+      {"side_right_front", {rect(NX, 0.5f, 1, 0.65f, 1)}},  // -X: i toward the face, j up
+      {"side_right_back", {rect(NX, 0, 0.5f, 0.65f, 1)}},
+      {"sideburn_right", {rect(NX, 0.65f, 0.8f, 0.35f, 0.65f)}},
+      {"nape_right", {rect(NX, 0, 0.3f, 0.35f, 0.6f)}},
       {"back_upper_left", {rect(NZ, 0.6f, 1, 0.5f, 1)}},  // -Z: i up, j toward +X
       {"back_upper_right", {rect(NZ, 0.6f, 1, 0, 0.5f)}},
-      {"back_lower_left", {rect(NZ, 0.25f, 0.6f, 0.5f, 1)}},
-      {"back_lower_right", {rect(NZ, 0.25f, 0.6f, 0, 0.5f)}},
+      {"back_lower_left", {rect(NZ, 0.35f, 0.6f, 0.5f, 1)}},
+      {"back_lower_right", {rect(NZ, 0.35f, 0.6f, 0, 0.5f)}},
   };
 }
 

@@ -52,9 +52,9 @@ struct LayoutGroup {
 };
 
 /// The built-in layout for subdivision n (designed at n = 20, scaled for others):
-/// 18 groups - top front left/right, crown left/right, forehead left/right,
-/// upper sides front/back on each side, sideburns, back upper/lower left/right,
-/// and the nape behind each ear.
+/// 20 groups, as in the paper's examples - top front left/right, crown
+/// left/right, temples and forehead left/right, upper sides front/back on each
+/// side, sideburns, the nape behind each ear, back upper/lower left/right.
 std::vector<LayoutGroup> default_layout(int n);
 
 struct NoHairSphere {

@@ -43,7 +43,7 @@ const std::string& default_scene_json() {
     "center": [0.0, 0.0, 0.0],
     "rotation_deg": [0.0, 0.0, 0.0],
     "scale": [1.0, 1.0, 1.0],
-    // "default": the built-in 18-group layout for this subdivision (see `tressel info`),
+    // "default": the built-in 20-group layout for this subdivision (see `tressel info`),
     // or a list: [ { "name": "top", "rects": [ { "face": "+Y", "i": [0, 9], "j": [0, 19] } ] } ]
     "groups": "default",
     // "obj": "scalp.obj" reads vertices and groups written by `tressel scalp` (and edited)
@@ -52,29 +52,95 @@ const std::string& default_scene_json() {
                               { "center": [-0.99, 0.02, -0.11], "radius": 0.22 } ] },
     "max_aspect": 8.0
   },
+  // The paper's short hairstyle (Fig. 4-5), as scenes/short_hair.json.
   "style": {
     "clearance": 0.03,
-    // Per group: length, length_variation, density, color, corner_rotation_deg;
-    // "default" applies to every group without an entry of its own.
     "groups": {
-      "default": { "length": 1.7, "length_variation": 0.06, "density": 1.0 },
-      "top_front_left": { "length": 0.95 },
-      "top_front_right": { "length": 0.95 },
-      "forehead_left": { "length": 0.45 },
-      "forehead_right": { "length": 0.45 },
-      "side_left_front": { "length": 1.3 },
-      "side_right_front": { "length": 1.3 }
+      "default": {
+        "length": 1.15,
+        "length_variation": 0.06,
+        "density": 1.0
+      },
+      "top_front_left": {
+        "length": 0.95
+      },
+      "top_front_right": {
+        "length": 0.95
+      },
+      "forehead_left": {
+        "length": 0.45
+      },
+      "forehead_right": {
+        "length": 0.45
+      },
+      "temple_left": {
+        "length": 0.5
+      },
+      "temple_right": {
+        "length": 0.5
+      },
+      "side_left_front": {
+        "length": 0.8
+      },
+      "side_right_front": {
+        "length": 0.8
+      }
     },
-    "whorls": [ { "groups": ["crown_left", "crown_right", "top_front_left", "top_front_right"], "amount": 0.8 } ],
-    "partings": [],
-    "lifts": [ { "left": "forehead_left", "right": "forehead_right", "angle_deg": 25 } ],
-    "cuts": [ { "groups": ["top_front_left", "top_front_right", "forehead_left", "forehead_right"],
-                "kind": "angle", "angle_deg": 20 } ],
-    "sideburns": [ { "groups": ["sideburn_left", "sideburn_right"], "length": 0.3, "clearance": 0.008 } ],
+    "whorls": [
+      {
+        "groups": [
+          "crown_left",
+          "crown_right"
+        ],
+        "amount": 0.8
+      }
+    ],
+    "partings": [
+      {
+        "left": "top_front_left",
+        "right": "top_front_right",
+        "front_deg": 90.0,
+        "rear_deg": 0.0
+      }
+    ],
+    "lifts": [
+      {
+        "left": "forehead_left",
+        "right": "forehead_right",
+        "angle_deg": 30.0
+      }
+    ],
+    "cuts": [
+      {
+        "groups": [
+          "top_front_left",
+          "top_front_right",
+          "forehead_left",
+          "forehead_right",
+          "temple_left",
+          "temple_right"
+        ],
+        "kind": "angle",
+        "angle_deg": 22.0
+      }
+    ],
+    "sideburns": [
+      {
+        "groups": [
+          "sideburn_left",
+          "sideburn_right"
+        ],
+        "length": 0.3,
+        "clearance": 0.008
+      }
+    ],
     "tip_curls": [],
-    "perturb": { "direction_deg": 2.0, "tip": 0.2 }
+    "perturb": {
+      "direction_deg": 2.0,
+      "tip": 0.25
+    }
   },
-  "hair": { "count": 40000, "root_radius": 0.0009, "tip_radius": 0.0003 },
+  "hair": { "count": 40600, "root_radius": 0.0009, "tip_radius": 0.0003 },
   "material": {
     "hair": {
       "color": [0.22, 0.12, 0.055],

@@ -66,7 +66,7 @@ TEST(BadInput, MissingFilesAreReported) {
 
 TEST(Scene, DefaultSceneParsesAndPartialFilesKeepDefaults) {
   scene::Scene d = scene::default_scene();
-  EXPECT_EQ(d.hair.count, 40000);
+  EXPECT_EQ(d.hair.count, 40600);
   EXPECT_EQ(d.lights.size(), 3u);
   scene::Scene s =
       scene::parse_scene(R"({ "hair": { "count": 12 }, "render": { "spp": 3 } })", "t.json");

@@ -117,7 +117,7 @@ TEST(Groups, ShuffledQuadsAndRotatedVerticesGiveTheSameArray) {
       ++trials;
     }
   }
-  EXPECT_EQ(trials, 18 * 12);
+  EXPECT_EQ(trials, 20 * 12);
 }
 
 TEST(Groups, MalformedShapesFailWithTheirMessage) {
@@ -217,7 +217,7 @@ TEST(Groups, EditedObjRegroupingIsRead) {
   scene::Scene sc2 = sc;
   sc2.scalp.obj = obj.string();
   scene::Model m2 = scene::build_model(sc2, device, scene::Stage::scalp);
-  ASSERT_EQ(m2.scalp.groups.size(), 17u);
+  ASSERT_EQ(m2.scalp.groups.size(), 19u);
   EXPECT_EQ(m2.scalp.groups[0].name, "top_front_left");
   EXPECT_EQ(size_t(m2.scalp.groups[0].rows) * m2.scalp.groups[0].cols, 200u);
 }

@@ -19,9 +19,9 @@ const Built& built() {
 }
 }  // namespace
 
-TEST(Model, DefaultHasAbout40000HairsInAbout1000Volumes) {
+TEST(Model, DefaultHas40600HairsInAbout1000Volumes) {
   const auto& m = built().model;
-  EXPECT_EQ(m.strands.size(), 40000u);
+  EXPECT_EQ(m.strands.size(), 40600u);
   EXPECT_GT(m.styled.volumes.size(), 800u);
   EXPECT_LT(m.styled.volumes.size(), 1500u);
   EXPECT_GE(m.strands.segments(), 2 * m.strands.size());

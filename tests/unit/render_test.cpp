@@ -161,7 +161,7 @@ TEST(Render, IdenticalPixelsOnAnyThreadCount) {
   double coverage = 0, alpha = 0;
   for (int y = 0; y < a.height; ++y)
     for (int x = 0; x < a.width; ++x) coverage += a.pixel(x, y)[5], alpha += a.pixel(x, y)[3];
-  EXPECT_GT(coverage, 0.1 * a.width * a.height);
+  EXPECT_GT(coverage, 0.05 * a.width * a.height);
   EXPECT_GT(alpha, coverage + 10);
   EXPECT_LT(alpha, 0.9 * a.width * a.height);
   for (size_t i = 1; i < images.size(); ++i) {

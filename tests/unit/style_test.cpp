@@ -108,7 +108,7 @@ TEST(Style, InterpolationReproducesCornersAndQuadsShareEdgeCurves) {
       ++shared;
     }
   }
-  EXPECT_GT(shared, 2000u);
+  EXPECT_GT(shared, 1500u);
 }
 
 TEST(Style, HairKeepsItsClearanceOnTheProceduralHead) {

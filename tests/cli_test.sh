@@ -83,5 +83,13 @@ sed 's/h.hair/short.hair/' "$work/fromfile.json" >"$work/short.json"
 "$tressel" render "$work/short.json" -o "$work/short.exr" 2>"$work/err"; rc=$?
 [ $rc -eq 1 ] && grep -q 'short.hair: truncated' "$work/err" && [ ! -e "$work/short.exr" ]; check "a truncated .hair file fails with its message" $?
 
+# Image comparison for scripts: equal images pass, different ones fail the given limits.
+g=$src/tests/golden
+"$tressel" diff "$g/short_hair_small/reference.exr" "$g/short_hair_small/reference.exr" --fail-rmse 0 >/dev/null; check "diff of an image with itself passes" $?
+"$tressel" diff "$g/short_hair_small/reference.exr" "$g/long_hair_small/reference.exr" --fail-rmse 0.01 -o "$work/d.exr" >"$work/out"; rc=$?
+[ $rc -eq 4 ] && grep -q 'RMSE' "$work/out" && grep -q 'FAIL' "$work/out" && [ -s "$work/d.exr" ]; check "diff beyond the limit exits 4 and writes the difference" $?
+"$tressel" diff "$g/short_hair_small/reference.exr" "$work/small.json" 2>"$work/err"; rc=$?
+[ $rc -ne 0 ] && [ $rc -ne 4 ]; check "diff of a non-image is an error" $?
+
 echo "cli: $pass passed, $fail failed"
 [ $fail -eq 0 ]

@@ -183,6 +183,43 @@ int cmd_export(const std::string& path, const std::string& out, int samples) {
   return 0;
 }
 
+struct DiffOptions {
+  std::string a, b, out;
+  float blur = 0, threshold = 0.02f;
+  double fail_rmse = -1, fail_fraction = -1;
+};
+
+/// Compares two images (RGB) with OpenImageIO; exit 0 within the given limits, 4 beyond them.
+int cmd_diff(const DiffOptions& o) {
+  Image a = image::read_image(o.a), b = image::read_image(o.b);
+  int channels = std::min({3, a.nchannels(), b.nchannels()});
+  image::Comparison c = image::compare(a, b, channels, o.threshold, o.blur);
+  std::printf("compared %s and %s: %d x %d, %d channels%s\n", o.a.c_str(), o.b.c_str(), a.width,
+              a.height, channels,
+              o.blur > 0 ? (", blurred by " + std::to_string(o.blur) + " px").c_str() : "");
+  std::printf(
+      "  mean error      %.6g\n  max error       %.6g\n  RMSE            %.6g\n  PSNR            "
+      "%.2f dB\n",
+      c.mean_error, c.max_error, c.rmse, c.psnr);
+  std::printf("  over %-10g %.4f%% of pixels\n", o.threshold, 100 * c.fraction_over);
+  if (!o.out.empty()) {
+    check_output_path(o.out);
+    Image d(a.width, a.height, {"R", "G", "B"});
+    for (int y = 0; y < a.height; ++y)
+      for (int x = 0; x < a.width; ++x)
+        for (int k = 0; k < 3; ++k) {
+          int ch = std::min(k, channels - 1);
+          d.pixel(x, y)[k] = std::fabs(a.pixel(x, y)[ch] - b.pixel(x, y)[ch]);
+        }
+    image::write_exr(o.out, d);
+    std::printf("wrote %s (absolute difference)\n", o.out.c_str());
+  }
+  bool fail = (o.fail_rmse >= 0 && c.rmse > o.fail_rmse) ||
+              (o.fail_fraction >= 0 && c.fraction_over > o.fail_fraction);
+  if (fail) std::printf("FAIL: beyond the given limits\n");
+  return fail ? 4 : 0;
+}
+
 int cmd_scalp(const std::string& path, const std::string& obj_out, const std::string& image_out) {
   scene::Scene sc = load(path);
   if (obj_out.empty() && image_out.empty())
@@ -285,6 +322,22 @@ int main(int argc, char** argv) {
           "--samples", export_samples,
           "Polyline points per Bezier segment (.hair) or sections per volume (.volumes.obj), 1..64")
       ->check(CLI::Range(1, 64));
+  DiffOptions dopt;
+  auto* diff = app.add_subcommand("diff",
+                                  "Compare two images (RGB): mean/max error, RMSE, PSNR, pixels "
+                                  "over a threshold; exit 4 if given limits fail.");
+  diff->add_option("a", dopt.a, "First image")->required()->check(CLI::ExistingFile);
+  diff->add_option("b", dopt.b, "Second image")->required()->check(CLI::ExistingFile);
+  diff->add_option("--blur", dopt.blur, "Gaussian blur radius in pixels before comparing, 0..64")
+      ->check(CLI::Range(0.0, 64.0));
+  diff->add_option("--threshold", dopt.threshold, "Per-pixel error counted as 'over', 0..1e6")
+      ->check(CLI::Range(0.0, 1e6));
+  diff->add_option("--fail-rmse", dopt.fail_rmse, "Exit 4 if the RMSE is above this")
+      ->check(CLI::Range(0.0, 1e6));
+  diff->add_option("--fail-fraction", dopt.fail_fraction,
+                   "Exit 4 if more than this fraction of pixels is over the threshold, 0..1")
+      ->check(CLI::Range(0.0, 1.0));
+  diff->add_option("-o,--output", dopt.out, "Write the absolute difference as EXR");
   std::string info_path;
   auto* info = app.add_subcommand("info", "Model a scene and print its counts.");
   info->add_option("scene", info_path, "Scene file; omitted: the built-in default")
@@ -304,6 +357,7 @@ int main(int argc, char** argv) {
     if (*info) return cmd_info(info_path);
     if (*scalp_cmd) return cmd_scalp(scalp_path, scalp_obj, scalp_image);
     if (*export_cmd) return cmd_export(export_path, export_out, export_samples);
+    if (*diff) return cmd_diff(dopt);
   } catch (const InputError& e) {
     std::fprintf(stderr, "tressel: error: %s\n", e.what());
     return 1;

@@ -26,7 +26,7 @@ Model build_model(const Scene& scene, accel::Device& device, Stage stage) {
     m.head = head::load_obj(resolve_path(scene, scene.head.path), scene.head.transform);
   m.head_seconds = since(t0);
 
-  if (!scene.hair_file.path.empty()) {
+  if (!scene.hair_file.path.empty() && stage == Stage::hair) {
     // Hair made elsewhere: no scalp and no style, the file's strands as they are.
     t0 = std::chrono::steady_clock::now();
     hair::Polylines p = hair::read_cyhair(scene.hair_file.path);

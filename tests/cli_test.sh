@@ -45,6 +45,9 @@ grep -q 'rendering: 100%' "$work/progress"; check "progress line on stderr" $?
 grep -q 'Mrays/s' "$work/stats" && grep -q 'BVH build' "$work/stats" && grep -q 'hairs' "$work/stats"; check "stats block" $?
 [ -z "$(ls -A "$work" | grep '\.tmp')" ]; check "no temporary files left" $?
 
+"$tressel" render "$work/default.json" --width 40 --height 40 --spp 2 --threads 1 -q --no-preview -o "$work/t1.exr" &&
+  "$tressel" render "$work/default.json" --width 40 --height 40 --spp 2 --threads 2 -q --no-preview -o "$work/t2.exr" &&
+  cmp -s "$work/t1.exr" "$work/t2.exr"; check "the same scene gives byte-identical EXR files on 1 and 2 threads" $?
 "$tressel" info | grep -q 'curly volumes'; check "info prints counts" $?
 "$tressel" info | grep -qE 'top_front_left +10 x 10'; check "info prints rows x cols per group" $?
 

@@ -81,6 +81,9 @@ void write_exr(const std::string& path, const Image& img) {
   spec.z_channel = img.channel("Z");
   spec.attribute("compression", "zip");
   spec.attribute("Software", "Tressel");
+  // OpenEXR gets a DateTime unless one is given: a fixed one keeps the same
+  // image byte-identical from run to run.
+  spec.attribute("DateTime", "2000:01:01 00:00:00");
   write_atomically(path, "openexr", spec, OIIO::TypeDesc::FLOAT, img.data.data());
 }
 

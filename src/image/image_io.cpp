@@ -3,12 +3,12 @@
 #include <OpenImageIO/imagebuf.h>
 #include <OpenImageIO/imagebufalgo.h>
 #include <OpenImageIO/imageio.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 
+#include "core/atomic_file.h"
 #include "core/error.h"
 
 namespace tressel::image {
@@ -17,17 +17,10 @@ namespace OIIO = OIIO_NAMESPACE;
 
 namespace {
 
-std::string temp_name(const std::string& path) {
-  auto slash = path.find_last_of('/');
-  std::string dir = slash == std::string::npos ? "" : path.substr(0, slash + 1);
-  std::string base = slash == std::string::npos ? path : path.substr(slash + 1);
-  return dir + "." + base + ".tmp" + std::to_string(getpid());
-}
-
 /// Writes `spec`/`pixels` with the plugin `format` to a temporary file, then renames.
 void write_atomically(const std::string& path, const char* format, const OIIO::ImageSpec& spec,
                       OIIO::TypeDesc type, const void* pixels) {
-  std::string tmp = temp_name(path);
+  std::string tmp = temporary_name(path);
   auto out = OIIO::ImageOutput::create(format);
   if (!out)
     throw ExternalError("OpenImageIO: no writer for " + std::string(format) + ": " +

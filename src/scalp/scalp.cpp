@@ -1,7 +1,6 @@
 #include "scalp/scalp.h"
 
 #include <tiny_obj_loader.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>

@@ -3,6 +3,7 @@
 #include <embree3/rtcore.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cstring>
 #include <mutex>
@@ -17,6 +18,7 @@ namespace tressel::accel {
 struct Device::State {
   std::mutex mutex;
   std::string first_error;
+  std::atomic<int64_t> bytes{0}, peak{0};
 };
 
 static const char* error_name(RTCError e) {
@@ -46,6 +48,15 @@ static void on_embree_error(void* user, RTCError code, const char* str) {
         std::string(error_name(code)) + (str ? std::string(": ") + str : std::string());
 }
 
+static bool on_embree_memory(void* user, ssize_t bytes, bool /*post*/) {
+  auto* state = static_cast<Device::State*>(user);
+  int64_t now = state->bytes += bytes;
+  int64_t peak = state->peak.load();
+  while (now > peak && !state->peak.compare_exchange_weak(peak, now)) {
+  }
+  return true;
+}
+
 Device::Device(int threads) : state_(std::make_unique<State>()) {
   std::string config = threads > 0 ? "threads=" + std::to_string(threads) : "";
   RTCDevice d = rtcNewDevice(config.c_str());
@@ -53,11 +64,20 @@ Device::Device(int threads) : state_(std::make_unique<State>()) {
     throw ExternalError("Embree: could not create a device (" +
                         std::string(error_name(rtcGetDeviceError(nullptr))) + ")");
   rtcSetDeviceErrorFunction(d, on_embree_error, state_.get());
+  rtcSetDeviceMemoryMonitorFunction(d, on_embree_memory, state_.get());
   device_ = d;
 }
 
 Device::~Device() {
   rtcReleaseDevice(static_cast<RTCDevice>(device_));
+}
+
+int64_t Device::memory_bytes() const {
+  return state_->bytes.load();
+}
+
+int64_t Device::peak_memory_bytes() const {
+  return state_->peak.load();
 }
 
 void Device::check(const char* what) {
@@ -359,6 +379,102 @@ bool RenderScene::occluded(const Vec3& o, const Vec3& d, float tnear, float tfar
   init_ray(rh, o, d, tnear, tfar);
   rtcOccluded1(static_cast<RTCScene>(scene_), &sc.ctx, &rh.ray);
   return rh.ray.tfar < 0;
+}
+
+}  // namespace tressel::accel
+
+namespace tressel::accel {
+
+// ---------------------------------------------------------------------------
+// TexelScene
+
+struct TexelScene::Geometry {
+  const std::vector<Bounds3>* bounds;
+  ClipFn clip;
+  const void* user;
+};
+
+namespace {
+
+struct GatherContext {
+  RTCIntersectContext ctx;  // first member: Embree hands this pointer back
+  std::vector<TexelInterval>* out;
+};
+
+void texel_bounds(const RTCBoundsFunctionArguments* args) {
+  const auto* g = static_cast<const TexelScene::Geometry*>(args->geometryUserPtr);
+  const Bounds3& b = (*g->bounds)[args->primID];
+  RTCBounds* o = args->bounds_o;
+  o->lower_x = b.lo.x, o->lower_y = b.lo.y, o->lower_z = b.lo.z;
+  o->upper_x = b.hi.x, o->upper_y = b.hi.y, o->upper_z = b.hi.z;
+}
+
+void texel_intersect(const RTCIntersectFunctionNArguments* args) {
+  if (!args->valid[0]) return;
+  const auto* g = static_cast<const TexelScene::Geometry*>(args->geometryUserPtr);
+  auto* gc = reinterpret_cast<GatherContext*>(args->context);
+  RTCRayN* ray = RTCRayHitN_RayN(args->rayhit, args->N);
+  Vec3 o(RTCRayN_org_x(ray, args->N, 0), RTCRayN_org_y(ray, args->N, 0),
+         RTCRayN_org_z(ray, args->N, 0));
+  Vec3 d(RTCRayN_dir_x(ray, args->N, 0), RTCRayN_dir_y(ray, args->N, 0),
+         RTCRayN_dir_z(ray, args->N, 0));
+  float t0, t1;
+  // Never report a hit: the ray's tfar stays put, so traversal visits every texel.
+  if (g->clip(g->user, args->primID, o, d, RTCRayN_tnear(ray, args->N, 0),
+              RTCRayN_tfar(ray, args->N, 0), &t0, &t1))
+    gc->out->push_back({args->primID, t0, t1});
+}
+
+void texel_occluded(const RTCOccludedFunctionNArguments*) {}
+
+}  // namespace
+
+TexelScene::TexelScene(Device& device, const std::vector<Bounds3>& bounds, ClipFn clip,
+                       const void* user)
+    : device_(device), geometry_(new Geometry{&bounds, clip, user}) {
+  auto t0 = std::chrono::steady_clock::now();
+  RTCDevice dev = static_cast<RTCDevice>(device.handle());
+  RTCScene s = rtcNewScene(dev);
+  rtcSetSceneBuildQuality(s, RTC_BUILD_QUALITY_MEDIUM);
+  scene_ = s;
+  if (!bounds.empty()) {
+    RTCGeometry g = rtcNewGeometry(dev, RTC_GEOMETRY_TYPE_USER);
+    rtcSetGeometryUserPrimitiveCount(g, unsigned(bounds.size()));
+    rtcSetGeometryUserData(g, geometry_.get());
+    rtcSetGeometryBoundsFunction(g, texel_bounds, nullptr);
+    rtcSetGeometryIntersectFunction(g, texel_intersect);
+    rtcSetGeometryOccludedFunction(g, texel_occluded);
+    rtcCommitGeometry(g);
+    rtcAttachGeometryByID(s, g, 0);
+    rtcReleaseGeometry(g);
+  }
+  rtcCommitScene(s);
+  device_.check("building the texel scene");
+  build_seconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+TexelScene::~TexelScene() {
+  rtcReleaseScene(static_cast<RTCScene>(scene_));
+}
+
+void TexelScene::gather(const Vec3& o, const Vec3& d, float tnear, float tfar,
+                        std::vector<TexelInterval>* out) const {
+  out->clear();
+  GatherContext gc;
+  rtcInitIntersectContext(&gc.ctx);
+  gc.out = out;
+  RTCRayHit rh;
+  init_ray(rh, o, d, tnear, tfar);
+  rtcIntersect1(static_cast<RTCScene>(scene_), &gc.ctx, &rh);
+  std::sort(out->begin(), out->end(), [](const TexelInterval& a, const TexelInterval& b) {
+    return a.t0 != b.t0 ? a.t0 < b.t0 : a.texel < b.texel;
+  });
+  // A primitive is visited once per ray in Embree's BVH, but drop repeats should it not be.
+  out->erase(std::unique(out->begin(), out->end(),
+                         [](const TexelInterval& a, const TexelInterval& b) {
+                           return a.texel == b.texel && a.t0 == b.t0;
+                         }),
+             out->end());
 }
 
 }  // namespace tressel::accel

@@ -26,6 +26,9 @@ class Device {
   void* handle() const { return device_; }
   /// Throws ExternalError naming `what` if Embree reported an error since the last check.
   void check(const char* what);
+  /// Bytes Embree holds now and at most since the device was made (its memory monitor).
+  int64_t memory_bytes() const;
+  int64_t peak_memory_bytes() const;
 
   struct State;
 
@@ -112,6 +115,40 @@ class RenderScene {
   Device& device_;
   const CurveSet* hair_;
   Options options_;
+  void* scene_ = nullptr;
+  double build_seconds_ = 0;
+};
+
+/// One texel's stretch of a ray, [t0, t1].
+struct TexelInterval {
+  uint32_t texel;
+  float t0, t1;
+};
+
+/// Straight texels as Embree user geometry (one primitive per texel, bounded by
+/// its box). A query gathers every texel the ray crosses, with its exact
+/// interval, so the integrator can composite overlapping texels in depth order.
+class TexelScene {
+ public:
+  /// The exact clip of texel `prim` against the ray, as hair::clip_texel.
+  using ClipFn = bool (*)(const void* user, uint32_t prim, const Vec3& org, const Vec3& dir,
+                          float tnear, float tfar, float* t0, float* t1);
+  TexelScene(Device& device, const std::vector<Bounds3>& bounds, ClipFn clip, const void* user);
+  ~TexelScene();
+  TexelScene(const TexelScene&) = delete;
+  TexelScene& operator=(const TexelScene&) = delete;
+
+  /// Replaces *out with the intervals of the texels crossed over (tnear, tfar),
+  /// sorted by t0 (then texel id, so the order never depends on traversal).
+  void gather(const Vec3& org, const Vec3& dir, float tnear, float tfar,
+              std::vector<TexelInterval>* out) const;
+  double build_seconds() const { return build_seconds_; }
+
+  struct Geometry;
+
+ private:
+  Device& device_;
+  std::unique_ptr<Geometry> geometry_;
   void* scene_ = nullptr;
   double build_seconds_ = 0;
 };

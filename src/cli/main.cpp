@@ -11,8 +11,10 @@
 #include "accel/accel.h"
 #include "core/error.h"
 #include "hair/export.h"
+#include "hair/texel.h"
 #include "image/image_io.h"
 #include "render/render.h"
+#include "render/texels.h"
 #include "scene/model.h"
 #include "scene/scene.h"
 #include "tressel/version.h"
@@ -24,8 +26,13 @@ namespace {
 struct RenderOptions {
   std::string scene_path, output;
   int spp = 0, width = 0, height = 0, threads = -1;
+  std::string mode;  ///< empty: the scene's render.mode
   bool quiet = false, no_preview = false;
 };
+
+Image render_raster(const scene::Scene&, const scene::Model&, bool, std::vector<std::string>*) {
+  throw InputError("raster mode is not built yet");
+}
 
 scene::Scene load(const std::string& path) {
   return path.empty() ? scene::default_scene() : scene::load_scene(path);
@@ -50,12 +57,37 @@ void print_warnings(const scalp::Scalp& s) {
   for (const std::string& w : s.warnings) std::fprintf(stderr, "tressel: warning: %s\n", w.c_str());
 }
 
+void print_model_stats(const scene::Scene& sc, const scene::Model& model) {
+  std::printf("  image           %d x %d, %d spp, mode %s\n", sc.render.width, sc.render.height,
+              sc.render.spp, scene::render_mode_names()[size_t(sc.render.mode)].c_str());
+  std::printf("  hair quads      %zu (curly volumes)\n", model.styled.volumes.size());
+  std::printf("  hairs           %zu\n", model.strands.size());
+  std::printf("  modeling        %.3f s (head %.3f, scalp %.3f, style %.3f, hair %.3f)\n",
+              model.total_seconds(), model.head_seconds, model.scalp_seconds, model.style_seconds,
+              model.hair_seconds);
+}
+
+void print_ray_stats(const render::RenderStats& stats) {
+  uint64_t rays = stats.camera_rays + stats.shadow_rays;
+  std::printf("  render          %.3f s\n", stats.seconds);
+  std::printf("  rays            %llu camera + %llu shadow = %.2f Mrays/s\n",
+              (unsigned long long)stats.camera_rays, (unsigned long long)stats.shadow_rays,
+              stats.seconds > 0 ? rays / stats.seconds * 1e-6 : 0.0);
+}
+
 int cmd_render(const RenderOptions& o) {
   scene::Scene sc = load(o.scene_path);
   if (o.spp) sc.render.spp = o.spp;
   if (o.width) sc.render.width = o.width;
   if (o.height) sc.render.height = o.height;
   if (o.threads >= 0) sc.render.threads = o.threads;
+  if (!o.mode.empty()) {
+    const auto& names = scene::render_mode_names();
+    auto it = std::find(names.begin(), names.end(), o.mode);
+    if (it == names.end())
+      throw InputError("--mode " + o.mode + ": must be strands, texels or raster");
+    sc.render.mode = scene::RenderMode(it - names.begin());
+  }
   if (!o.output.empty()) sc.output.path = o.output;
   if (o.no_preview) sc.output.preview = false;
   check_output_path(sc.output.path);
@@ -64,11 +96,49 @@ int cmd_render(const RenderOptions& o) {
   if (!o.quiet) std::fprintf(stderr, "modeling %s ...\n", sc.source.c_str());
   scene::Model model = scene::build_model(sc, device);
   print_warnings(model.scalp);
-  accel::CurveSet curves =
-      render::make_curve_set(model.strands, sc.material.hair.opacity, sc.render.curve_splits);
-  accel::RenderScene rs(device, &model.head, &curves, {});
+  const bool progress = !o.quiet;
+  Image img;
+  std::vector<std::string> lines;  // mode-specific stats
+  char buf[256];
   render::RenderStats stats;
-  Image img = render::render({&sc, &model.head, &curves, &rs}, &stats, !o.quiet);
+  if (sc.render.mode == scene::RenderMode::strands) {
+    accel::CurveSet curves =
+        render::make_curve_set(model.strands, sc.material.hair.opacity, sc.render.curve_splits);
+    accel::RenderScene rs(device, &model.head, &curves, {});
+    img = render::render({&sc, &model.head, &curves, &rs}, &stats, progress);
+    std::snprintf(buf, sizeof buf, "  curve segments  %zu (%zu in the BVH)\n",
+                  model.strands.segments(), curves.segment_first.size());
+    lines.push_back(buf);
+    std::snprintf(buf, sizeof buf, "  BVH build       %.3f s\n", rs.build_seconds());
+    lines.push_back(buf);
+  } else if (sc.render.mode == scene::RenderMode::texels) {
+    if (model.styled.volumes.empty())
+      throw InputError(sc.source +
+                       ": /render/mode: \"texels\" needs curly volumes, and this scene's hair "
+                       "comes from a file (use \"strands\" or \"raster\")");
+    const auto& ts_settings = sc.render.texel;
+    hair::TexelSet texels =
+        hair::make_texel_set(model.styled, model.strands, sc.hair,
+                             {ts_settings.tolerance, ts_settings.density_resolution});
+    accel::RenderScene head(device, &model.head, nullptr, {});
+    accel::TexelScene ts(device, texels.bounds, render::clip_texel_callback, &texels);
+    render::TexelIntegrator integrator({&sc, &model.head, &texels, &head, &ts}, progress);
+    img = integrator.render(&stats, progress);
+    std::snprintf(buf, sizeof buf, "  straight texels %zu (tolerance %g, %d x %d density maps)\n",
+                  texels.size(), ts_settings.tolerance,
+                  texels.density.empty() ? 0 : texels.density[0].size,
+                  texels.density.empty() ? 0 : texels.density[0].size);
+    lines.push_back(buf);
+    std::snprintf(buf, sizeof buf, "  BVH build       %.3f s\n",
+                  head.build_seconds() + ts.build_seconds());
+    lines.push_back(buf);
+    std::snprintf(buf, sizeof buf,
+                  "  light cache     %.3f s (%d^3 points per texel and shadowed light)\n",
+                  integrator.cache_seconds(), ts_settings.light_samples);
+    lines.push_back(buf);
+  } else {
+    img = render_raster(sc, model, progress, &lines);
+  }
   image::write_exr(sc.output.path, img);
   std::string png;
   if (sc.output.preview) {
@@ -76,22 +146,10 @@ int cmd_render(const RenderOptions& o) {
     image::write_png_preview(png, img, sc.render.exposure);
   }
   if (!o.quiet) {
-    uint64_t rays = stats.camera_rays + stats.shadow_rays;
     std::printf("wrote %s%s%s\n", sc.output.path.c_str(), png.empty() ? "" : " and ", png.c_str());
-    std::printf("  image           %d x %d, %d spp\n", sc.render.width, sc.render.height,
-                sc.render.spp);
-    std::printf("  hair quads      %zu (curly volumes)\n", model.styled.volumes.size());
-    std::printf("  hairs           %zu\n", model.strands.size());
-    std::printf("  curve segments  %zu (%zu in the BVH)\n", model.strands.segments(),
-                curves.segment_first.size());
-    std::printf("  modeling        %.3f s (head %.3f, scalp %.3f, style %.3f, hair %.3f)\n",
-                model.total_seconds(), model.head_seconds, model.scalp_seconds, model.style_seconds,
-                model.hair_seconds);
-    std::printf("  BVH build       %.3f s\n", rs.build_seconds());
-    std::printf("  render          %.3f s\n", stats.seconds);
-    std::printf("  rays            %llu camera + %llu shadow = %.2f Mrays/s\n",
-                (unsigned long long)stats.camera_rays, (unsigned long long)stats.shadow_rays,
-                stats.seconds > 0 ? rays / stats.seconds * 1e-6 : 0.0);
+    print_model_stats(sc, model);
+    for (const std::string& l : lines) std::fputs(l.c_str(), stdout);
+    if (sc.render.mode != scene::RenderMode::raster) print_ray_stats(stats);
   }
   return 0;
 }
@@ -293,6 +351,9 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 16384));
   render->add_option("--threads", ro.threads, "Worker threads, 0 = all cores (0..1024)")
       ->check(CLI::Range(0, 1024));
+  render->add_option("--mode", ro.mode,
+                     "strands (ray-traced curves), texels (ray-marched volumetric texels) or "
+                     "raster (OpenGL prisms); default: the scene's render.mode");
   render->add_flag("-q,--quiet", ro.quiet, "No progress line and no stats");
   render->add_flag("--no-preview", ro.no_preview, "Do not write the PNG preview");
 

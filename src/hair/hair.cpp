@@ -60,12 +60,14 @@ Strands make_strands(const style::Styled& styled, const HairParams& params, uint
             v = float(std::fmod(sv + a2 * (k + 1), 1.0));
       BezierChain c = vol.hair(u, v);
       const size_t np = c.points.size();
+      float t_end = 1.0f;
       if (tip > 0) {
         // Uneven tips (METHOD §4): each hair ends a seeded fraction of its last
         // segment early, its end point slid back along the curve, so the hair
         // stays exactly on its volume's curve and keeps its clearance.
         Rng trng(seed, 0x746970ull /* "tip" */, vi, k);
-        c = style::cut_chain(c, 1.0f - tip * trng.uniform() / float(c.segments()));
+        t_end = 1.0f - tip * trng.uniform() / float(c.segments());
+        c = style::cut_chain(c, t_end);
       }
       for (size_t i = 0; i < np; ++i) {
         float t =
@@ -77,6 +79,7 @@ Strands make_strands(const style::Styled& styled, const HairParams& params, uint
       s.offset.push_back(uint32_t(s.points.size()));
       s.volume.push_back(uint32_t(vi));
       s.uv.push_back(Vec2(u, v));
+      s.t_end.push_back(t_end);
       s.color.push_back(vi < styled.volume_color.size() ? styled.volume_color[vi] : Vec3(-1));
     }
   }

@@ -26,6 +26,7 @@ struct Strands {
   std::vector<uint32_t> volume;     ///< per hair: the curly volume it grew in
   std::vector<Vec2> uv;             ///< per hair: its (u, v) in that volume
   std::vector<Vec3> color;          ///< per hair; negative: the material's colour
+  std::vector<float> t_end;         ///< per hair: the volume parameter t where it ends (1 uncut)
 
   size_t size() const { return volume.size(); }
   size_t segments() const;

@@ -15,6 +15,11 @@ const std::vector<std::string>& light_type_names() {
   return names;
 }
 
+const std::vector<std::string>& render_mode_names() {
+  static const std::vector<std::string> names{"strands", "texels", "raster"};
+  return names;
+}
+
 const std::vector<std::string>& head_source_names() {
   static const std::vector<std::string> names{"procedural", "obj"};
   return names;
@@ -153,6 +158,7 @@ const std::string& default_scene_json() {
     "skin": { "color": [0.62, 0.43, 0.35] }
   },
   "render": {
+    "mode": "strands",
     "width": 768,
     "height": 768,
     "spp": 16,
@@ -162,7 +168,8 @@ const std::string& default_scene_json() {
     "background": [0.05, 0.055, 0.065],
     "ambient": [0.07, 0.07, 0.08],
     "exposure": 1.0,
-    "curve_splits": 4
+    "curve_splits": 4,
+    "texel": { "tolerance": 0.1, "density_resolution": 8, "steps": 4, "light_samples": 3 }
   },
   "output": { "path": "tressel.exr", "preview": true }
 }
@@ -374,6 +381,7 @@ void read_material(ReadContext& ctx, const json* j, Material& m) {
 
 void read_render(ReadContext& ctx, const json* j, RenderSettings& s) {
   ObjectReader r(ctx, j, "/render");
+  r.enumeration("mode", s.mode, render_mode_names());
   r.integer("width", s.width, 1, 16384);
   r.integer("height", s.height, 1, 16384);
   r.integer("spp", s.spp, 1, 4096);
@@ -384,6 +392,11 @@ void read_render(ReadContext& ctx, const json* j, RenderSettings& s) {
   r.vec3("ambient", s.ambient, 0.0f, 1e6f);
   r.number("exposure", s.exposure, 0.0f, 1e6f, true);
   r.integer("curve_splits", s.curve_splits, 1, 16);
+  ObjectReader t(ctx, r.take("texel"), "/render/texel");
+  t.number("tolerance", s.texel.tolerance, 0.0f, 10.0f, true);
+  t.integer("density_resolution", s.texel.density_resolution, 1, 256);
+  t.number("steps", s.texel.steps, 0.0f, 1024.0f, true);
+  t.integer("light_samples", s.texel.light_samples, 1, 8);
 }
 
 std::vector<std::string> read_names(ReadContext& ctx, const json* v, const std::string& path) {

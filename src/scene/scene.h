@@ -68,8 +68,23 @@ struct Head {
   head::MeshTransform transform;  ///< obj only
 };
 
+/// Which renderer draws the hair: the ray tracer on strands (Embree curves), the
+/// ray tracer on straight texels (volumetric, Kajiya-Kay 1989), or the OpenGL
+/// rasterizer on four-sided prisms (the paper's reference path).
+enum class RenderMode { strands, texels, raster };
+const std::vector<std::string>& render_mode_names();
+
+/// The texel renderer's discretization and march.
+struct TexelSettings {
+  float tolerance = 0.1f;      ///< straightness relative to the cross-section (METHOD §5)
+  int density_resolution = 8;  ///< per-volume (u,v) density map size (power of two)
+  float steps = 4.0f;          ///< march steps per texel width
+  int light_samples = 3;       ///< light cache points per texel axis (shadows, per light)
+};
+
 /// Render settings; the CLI may override these (and output).
 struct RenderSettings {
+  RenderMode mode = RenderMode::strands;
   int width = 768, height = 768;
   int spp = 16;                ///< samples per pixel
   int threads = 0;             ///< 0 = all cores
@@ -79,6 +94,7 @@ struct RenderSettings {
   Vec3 ambient{0.06f, 0.06f, 0.07f};
   float exposure = 1.0f;  ///< PNG preview only; the EXR stays scene-referred
   int curve_splits = 4;   ///< exact de Casteljau pieces per segment in the BVH (speed only)
+  TexelSettings texel;
 };
 
 /// Hair made elsewhere: a cyHair (.hair) file rendered instead of the styled

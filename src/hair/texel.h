@@ -1,0 +1,80 @@
+// Straight texels as volumetric textures (METHOD §5; Kajiya & Kay 1989, Neyret
+// 1998): each straight texel is a prism with bilinear ends, mapped trilinearly
+// from (u, v, s) in [0,1]^3, and carries what the texel integrator needs: the
+// density of the hairs that cross it (a per-volume (u,v) map with prefiltered
+// levels), their radius, the fibre tangent field dT/dt and their colour.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "hair/export.h"
+#include "hair/hair.h"
+
+namespace tressel::hair {
+
+/// The trilinear map of a straight texel: (u, v, s) -> world, with s = 0 at t0 and 1 at t1.
+Vec3 texel_point(const StraightTexel& tx, const Vec3& uvs);
+/// Columns d/du, d/dv, d/ds of the trilinear map at uvs.
+std::array<Vec3, 3> texel_jacobian(const StraightTexel& tx, const Vec3& uvs);
+/// The inverse map (METHOD §1): Newton's method from `*uvs` (the start guess; the
+/// centre if unsure). Returns false if it did not converge; *uvs may then lie
+/// outside [0,1]^3 (the point is outside the texel) and is still the last iterate.
+bool texel_inverse(const StraightTexel& tx, const Vec3& p, Vec3* uvs);
+/// The ray's interval inside the texel, clipped to [tnear, tfar]: the smallest and
+/// largest ray parameters where the line crosses the six bilinear faces. False if it
+/// misses.
+bool clip_texel(const StraightTexel& tx, const Vec3& org, const Vec3& dir, float tnear, float tfar,
+                float* t0, float* t1);
+
+/// Hairs per unit (u, v) area in one curly volume, splatted bilinearly on an M x M
+/// cell-centred grid, with levels prefiltered by 2x2 averaging down to 1 x 1.
+struct DensityMap {
+  int size = 0;                            ///< M, a power of two
+  std::vector<std::vector<float>> levels;  ///< level l is (M >> l)^2 values, row-major in v
+  /// Bilinear within levels, linear between them; level 0 is the finest.
+  float lookup(float u, float v, float level) const;
+  int max_level() const { return int(levels.size()) - 1; }
+};
+
+struct TexelParams {
+  float tolerance = 0.1f;      ///< straightness, relative to the cross-section (METHOD §5)
+  int density_resolution = 8;  ///< M of the density maps (rounded up to a power of two)
+};
+
+/// What a texel point holds for the integrator.
+struct TexelSample {
+  Vec3 tangent;      ///< unit fibre direction dT/dt of the curly volume
+  float extinction;  ///< fibre cross-section per unit length for a ray across the fibres:
+                     ///< n 2 r (hairs per area perpendicular to them, times their width)
+  uint32_t volume;
+};
+
+/// Every straight texel of a style with its density and lighting inputs.
+struct TexelSet {
+  std::vector<StraightTexel> texels;
+  std::vector<Bounds3> bounds;  ///< per texel: the box of its 8 corners (holds the whole texel)
+  std::vector<float> width;     ///< per texel: smallest cross-section edge (the march scale)
+  std::vector<CurlyVolume> volumes;
+  std::vector<DensityMap> density;              ///< per volume
+  std::vector<std::array<float, 17>> survival;  ///< per volume: fraction of its hairs reaching
+                                                ///< t = i/16 (uneven tips)
+  std::vector<Vec3> color;                      ///< per volume albedo; negative: the material's
+  float root_radius = 0, tip_radius = 0;
+  size_t hairs = 0;
+
+  size_t size() const { return texels.size(); }
+  /// Bytes held (for the benchmark's memory figures).
+  size_t bytes() const;
+  /// The texel's contents at uvs: density (level chosen for a footprint of `footprint`
+  /// world units), tangent. uvs must lie in [0,1]^3.
+  TexelSample sample(uint32_t texel, const Vec3& uvs, float footprint) const;
+};
+
+/// Discretizes the style into straight texels and gathers, per volume, the density of
+/// the strands that grew in it (their (u, v), radii and ends).
+TexelSet make_texel_set(const style::Styled& styled, const Strands& strands, const HairParams& hair,
+                        const TexelParams& params);
+
+}  // namespace tressel::hair

@@ -1,0 +1,111 @@
+// Internals the integrators share (strands and texels): pixel sampling, the tile
+// loop and light sampling. Not part of the render module's interface.
+#pragma once
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include "accel/accel.h"
+#include "core/mesh.h"
+#include "core/progress.h"
+#include "core/rng.h"
+#include "scene/scene.h"
+
+namespace tressel::render::detail {
+
+/// Camera sample k of n in pixel (px, py): stratified (jittered grid when n is a
+/// square, Latin hypercube otherwise), then warped by the tent filter.
+struct PixelSampler {
+  int n, grid;
+  float radius;
+  PixelSampler(int spp, float filter_radius) : n(spp), radius(filter_radius) {
+    grid = int(std::lround(std::sqrt(double(spp))));
+    if (grid * grid != spp) grid = 0;
+  }
+  static float tent(float x) { return x < 0.5f ? std::sqrt(2 * x) - 1 : 1 - std::sqrt(2 - 2 * x); }
+  void generate(uint64_t seed, int px, int py, int width, Vec2* out) const {
+    Rng rng(seed, 0x706978656cull /* "pixel" */, uint64_t(py) * uint64_t(width) + uint64_t(px));
+    if (grid) {
+      for (int k = 0; k < n; ++k) {
+        float sx = (k % grid + rng.uniform()) / grid, sy = (k / grid + rng.uniform()) / grid;
+        out[k] = Vec2(sx, sy);
+      }
+    } else {
+      for (int k = 0; k < n; ++k) out[k] = Vec2((k + rng.uniform()) / n, 0);
+      // Shuffle the y strata (Fisher-Yates) so x and y strata are independent.
+      std::vector<int> perm(n);
+      for (int k = 0; k < n; ++k) perm[k] = k;
+      for (int k = n - 1; k > 0; --k) std::swap(perm[k], perm[rng.next_u64() % uint64_t(k + 1)]);
+      for (int k = 0; k < n; ++k) out[k].y = (perm[k] + rng.uniform()) / n;
+    }
+    for (int k = 0; k < n; ++k)
+      out[k] = Vec2(px + 0.5f + radius * tent(out[k].x), py + 0.5f + radius * tent(out[k].y));
+  }
+};
+
+template <class F>
+inline void for_each_tile(int width, int height, int threads, Progress* progress, F&& f) {
+  const int T = 16;
+  const int tx = (width + T - 1) / T, ty = (height + T - 1) / T;
+  tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
+  arena.execute([&] {
+    tbb::parallel_for(
+        tbb::blocked_range<int>(0, tx * ty, 1),
+        [&](const tbb::blocked_range<int>& r) {
+          for (int t = r.begin(); t != r.end(); ++t) {
+            int x0 = (t % tx) * T, y0 = (t / tx) * T;
+            f(x0, y0, std::min(x0 + T, width), std::min(y0 + T, height));
+            if (progress) progress->advance();
+          }
+        },
+        tbb::simple_partitioner());
+  });
+}
+
+/// Direction to the light, its unoccluded irradiance scale, and the shadow ray's extent.
+struct LightSample {
+  Vec3 L, intensity;
+  float tfar;
+};
+
+inline LightSample sample_light(const scene::Light& l, const Vec3& x) {
+  if (l.type == scene::LightType::directional)
+    return {l.direction, l.color * l.intensity, INFINITY};
+  Vec3 d = l.position - x;
+  float dist = glm::length(d);
+  return {d / dist, l.color * (l.intensity / std::max(dist * dist, 1e-8f)), dist * (1 - 1e-4f)};
+}
+
+/// Lambert skin at a head hit, lit by every light; `visibility(light, shadow_origin,
+/// light_sample)` says how much of each light arrives.
+template <class Visibility>
+Vec3 shade_skin(const TriMesh& mesh, const scene::Scene& sc, const accel::Hit& h, const Vec3& org,
+                const Vec3& dir, Visibility&& visibility) {
+  const auto& tri = mesh.triangles[h.prim];
+  Vec3 ng = glm::normalize(h.ng);
+  if (glm::dot(ng, dir) > 0) ng = -ng;
+  Vec3 n = ng;
+  if (mesh.normals.size() == mesh.positions.size()) {
+    n = glm::normalize((1 - h.u - h.v) * mesh.normals[tri[0]] + h.u * mesh.normals[tri[1]] +
+                       h.v * mesh.normals[tri[2]]);
+    if (glm::dot(n, ng) < 0) n = -n;
+  }
+  Vec3 x = org + h.t * dir;
+  Vec3 shadow_org = x + ng * (1e-4f * (1.0f + glm::length(x)));
+  const Vec3& albedo = mesh.face_colors.empty() ? sc.material.skin.color : mesh.face_colors[h.prim];
+  Vec3 L_out = sc.render.ambient * albedo;
+  for (const scene::Light& l : sc.lights) {
+    LightSample ls = sample_light(l, x);
+    float c = glm::dot(n, ls.L);
+    if (c <= 0) continue;
+    L_out += visibility(l, shadow_org, ls) * c * ls.intensity * albedo;
+  }
+  return L_out;
+}
+
+}  // namespace tressel::render::detail

@@ -62,11 +62,15 @@ target_link_libraries(tressel_scene PUBLIC tressel_core tressel_head tressel_sca
 tressel_module(render)
 target_link_libraries(tressel_render PUBLIC tressel_core tressel_accel tressel_hair tressel_scene PRIVATE TBB::tbb)
 
+pkg_check_modules(EPOXY REQUIRED IMPORTED_TARGET epoxy)
+tressel_module(raster)
+target_link_libraries(tressel_raster PUBLIC tressel_core tressel_hair tressel_scene PRIVATE PkgConfig::EPOXY)
+
 tressel_module(image)
 target_link_libraries(tressel_image PUBLIC tressel_core PRIVATE PkgConfig::OIIO)
 
 add_executable(tressel src/cli/main.cpp)
-target_link_libraries(tressel PRIVATE tressel_render tressel_image tressel_scene CLI11::CLI11 TBB::tbb)
+target_link_libraries(tressel PRIVATE tressel_render tressel_raster tressel_image tressel_scene CLI11::CLI11 TBB::tbb)
 
 add_executable(tressel_bench tools/bench/bench.cpp)
 target_link_libraries(tressel_bench PRIVATE tressel_render tressel_scene)

@@ -13,6 +13,7 @@
 #include "hair/export.h"
 #include "hair/texel.h"
 #include "image/image_io.h"
+#include "raster/raster.h"
 #include "render/render.h"
 #include "render/texels.h"
 #include "scene/model.h"
@@ -30,8 +31,29 @@ struct RenderOptions {
   bool quiet = false, no_preview = false;
 };
 
-Image render_raster(const scene::Scene&, const scene::Model&, bool, std::vector<std::string>*) {
-  throw InputError("raster mode is not built yet");
+Image render_raster(const scene::Scene& sc, const scene::Model& model, bool progress,
+                    std::vector<std::string>* lines) {
+  raster::RasterStats rs;
+  Image img = raster::render({&sc, &model.head, &model.strands}, &rs, progress);
+  char buf[320];
+  std::snprintf(buf, sizeof buf, "  OpenGL          %s, %s\n", rs.renderer.c_str(),
+                rs.version.c_str());
+  lines->push_back(buf);
+  std::snprintf(buf, sizeof buf,
+                "  antialiasing    %d samples = %dx multisampling x %d jittered passes\n",
+                rs.msaa_samples * rs.passes, rs.msaa_samples, rs.passes);
+  lines->push_back(buf);
+  std::snprintf(buf, sizeof buf, "  prisms          %zu rings, %zu triangles with the head\n",
+                rs.hair_rings, rs.triangles);
+  lines->push_back(buf);
+  std::snprintf(buf, sizeof buf,
+                "  shadows         none (the raster reference has no shadow map)\n");
+  lines->push_back(buf);
+  std::snprintf(buf, sizeof buf,
+                "  context         %.3f s\n  tessellation    %.3f s\n  render          %.3f s\n",
+                rs.context_seconds, rs.tessellate_seconds, rs.draw_seconds);
+  lines->push_back(buf);
+  return img;
 }
 
 scene::Scene load(const std::string& path) {

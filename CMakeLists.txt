@@ -66,11 +66,14 @@ pkg_check_modules(EPOXY REQUIRED IMPORTED_TARGET epoxy)
 tressel_module(raster)
 target_link_libraries(tressel_raster PUBLIC tressel_core tressel_hair tressel_scene PRIVATE PkgConfig::EPOXY)
 
+tressel_module(still)
+target_link_libraries(tressel_still PUBLIC tressel_core tressel_accel tressel_scene PRIVATE tressel_render tressel_raster tressel_hair)
+
 tressel_module(image)
 target_link_libraries(tressel_image PUBLIC tressel_core PRIVATE PkgConfig::OIIO)
 
 add_executable(tressel src/cli/main.cpp)
-target_link_libraries(tressel PRIVATE tressel_render tressel_raster tressel_image tressel_scene CLI11::CLI11 TBB::tbb)
+target_link_libraries(tressel PRIVATE tressel_still tressel_render tressel_image tressel_scene CLI11::CLI11 TBB::tbb)
 
 add_executable(tressel_bench tools/bench/bench.cpp)
 target_link_libraries(tressel_bench PRIVATE tressel_render tressel_scene)

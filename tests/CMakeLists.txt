@@ -1,7 +1,7 @@
 find_package(GTest REQUIRED)
 file(GLOB unit_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*_test.cpp)
 add_executable(tressel_tests ${unit_tests})
-target_link_libraries(tressel_tests PRIVATE tressel_render tressel_image tressel_scene GTest::gtest_main TBB::tbb)
+target_link_libraries(tressel_tests PRIVATE tressel_still tressel_render tressel_raster tressel_image tressel_scene GTest::gtest_main TBB::tbb)
 target_compile_definitions(tressel_tests PRIVATE
   TRESSEL_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
   TRESSEL_BUILD_DIR="${CMAKE_BINARY_DIR}")

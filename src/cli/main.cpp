@@ -13,11 +13,11 @@
 #include "hair/export.h"
 #include "hair/texel.h"
 #include "image/image_io.h"
-#include "raster/raster.h"
 #include "render/render.h"
 #include "render/texels.h"
 #include "scene/model.h"
 #include "scene/scene.h"
+#include "still/still.h"
 #include "tressel/version.h"
 
 using namespace tressel;
@@ -30,31 +30,6 @@ struct RenderOptions {
   std::string mode;  ///< empty: the scene's render.mode
   bool quiet = false, no_preview = false;
 };
-
-Image render_raster(const scene::Scene& sc, const scene::Model& model, bool progress,
-                    std::vector<std::string>* lines) {
-  raster::RasterStats rs;
-  Image img = raster::render({&sc, &model.head, &model.strands}, &rs, progress);
-  char buf[320];
-  std::snprintf(buf, sizeof buf, "  OpenGL          %s, %s\n", rs.renderer.c_str(),
-                rs.version.c_str());
-  lines->push_back(buf);
-  std::snprintf(buf, sizeof buf,
-                "  antialiasing    %d samples = %dx multisampling x %d jittered passes\n",
-                rs.msaa_samples * rs.passes, rs.msaa_samples, rs.passes);
-  lines->push_back(buf);
-  std::snprintf(buf, sizeof buf, "  prisms          %zu rings, %zu triangles with the head\n",
-                rs.hair_rings, rs.triangles);
-  lines->push_back(buf);
-  std::snprintf(buf, sizeof buf,
-                "  shadows         none (the raster reference has no shadow map)\n");
-  lines->push_back(buf);
-  std::snprintf(buf, sizeof buf,
-                "  context         %.3f s\n  tessellation    %.3f s\n  render          %.3f s\n",
-                rs.context_seconds, rs.tessellate_seconds, rs.draw_seconds);
-  lines->push_back(buf);
-  return img;
-}
 
 scene::Scene load(const std::string& path) {
   return path.empty() ? scene::default_scene() : scene::load_scene(path);
@@ -79,24 +54,6 @@ void print_warnings(const scalp::Scalp& s) {
   for (const std::string& w : s.warnings) std::fprintf(stderr, "tressel: warning: %s\n", w.c_str());
 }
 
-void print_model_stats(const scene::Scene& sc, const scene::Model& model) {
-  std::printf("  image           %d x %d, %d spp, mode %s\n", sc.render.width, sc.render.height,
-              sc.render.spp, scene::render_mode_names()[size_t(sc.render.mode)].c_str());
-  std::printf("  hair quads      %zu (curly volumes)\n", model.styled.volumes.size());
-  std::printf("  hairs           %zu\n", model.strands.size());
-  std::printf("  modeling        %.3f s (head %.3f, scalp %.3f, style %.3f, hair %.3f)\n",
-              model.total_seconds(), model.head_seconds, model.scalp_seconds, model.style_seconds,
-              model.hair_seconds);
-}
-
-void print_ray_stats(const render::RenderStats& stats) {
-  uint64_t rays = stats.camera_rays + stats.shadow_rays;
-  std::printf("  render          %.3f s\n", stats.seconds);
-  std::printf("  rays            %llu camera + %llu shadow = %.2f Mrays/s\n",
-              (unsigned long long)stats.camera_rays, (unsigned long long)stats.shadow_rays,
-              stats.seconds > 0 ? rays / stats.seconds * 1e-6 : 0.0);
-}
-
 int cmd_render(const RenderOptions& o) {
   scene::Scene sc = load(o.scene_path);
   if (o.spp) sc.render.spp = o.spp;
@@ -118,60 +75,24 @@ int cmd_render(const RenderOptions& o) {
   if (!o.quiet) std::fprintf(stderr, "modeling %s ...\n", sc.source.c_str());
   scene::Model model = scene::build_model(sc, device);
   print_warnings(model.scalp);
-  const bool progress = !o.quiet;
-  Image img;
-  std::vector<std::string> lines;  // mode-specific stats
-  char buf[256];
-  render::RenderStats stats;
-  if (sc.render.mode == scene::RenderMode::strands) {
-    accel::CurveSet curves =
-        render::make_curve_set(model.strands, sc.material.hair.opacity, sc.render.curve_splits);
-    accel::RenderScene rs(device, &model.head, &curves, {});
-    img = render::render({&sc, &model.head, &curves, &rs}, &stats, progress);
-    std::snprintf(buf, sizeof buf, "  curve segments  %zu (%zu in the BVH)\n",
-                  model.strands.segments(), curves.segment_first.size());
-    lines.push_back(buf);
-    std::snprintf(buf, sizeof buf, "  BVH build       %.3f s\n", rs.build_seconds());
-    lines.push_back(buf);
-  } else if (sc.render.mode == scene::RenderMode::texels) {
-    if (model.styled.volumes.empty())
-      throw InputError(sc.source +
-                       ": /render/mode: \"texels\" needs curly volumes, and this scene's hair "
-                       "comes from a file (use \"strands\" or \"raster\")");
-    const auto& ts_settings = sc.render.texel;
-    hair::TexelSet texels =
-        hair::make_texel_set(model.styled, model.strands, sc.hair,
-                             {ts_settings.tolerance, ts_settings.density_resolution});
-    accel::RenderScene head(device, &model.head, nullptr, {});
-    accel::TexelScene ts(device, texels.bounds, render::clip_texel_callback, &texels);
-    render::TexelIntegrator integrator({&sc, &model.head, &texels, &head, &ts}, progress);
-    img = integrator.render(&stats, progress);
-    std::snprintf(buf, sizeof buf, "  straight texels %zu (tolerance %g, %d x %d density maps)\n",
-                  texels.size(), ts_settings.tolerance,
-                  texels.density.empty() ? 0 : texels.density[0].size,
-                  texels.density.empty() ? 0 : texels.density[0].size);
-    lines.push_back(buf);
-    std::snprintf(buf, sizeof buf, "  BVH build       %.3f s\n",
-                  head.build_seconds() + ts.build_seconds());
-    lines.push_back(buf);
-    std::snprintf(buf, sizeof buf,
-                  "  light cache     %.3f s (%d^3 points per texel and shadowed light)\n",
-                  integrator.cache_seconds(), ts_settings.light_samples);
-    lines.push_back(buf);
-  } else {
-    img = render_raster(sc, model, progress, &lines);
-  }
-  image::write_exr(sc.output.path, img);
+  still::Result r = still::render(sc, model, device, !o.quiet);
+  image::write_exr(sc.output.path, r.image);
   std::string png;
   if (sc.output.preview) {
     png = image::preview_path(sc.output.path);
-    image::write_png_preview(png, img, sc.render.exposure);
+    image::write_png_preview(png, r.image, sc.render.exposure);
   }
   if (!o.quiet) {
     std::printf("wrote %s%s%s\n", sc.output.path.c_str(), png.empty() ? "" : " and ", png.c_str());
-    print_model_stats(sc, model);
-    for (const std::string& l : lines) std::fputs(l.c_str(), stdout);
-    if (sc.render.mode != scene::RenderMode::raster) print_ray_stats(stats);
+    std::printf("  %-15s %d x %d, %d spp, mode %s\n", "image", sc.render.width, sc.render.height,
+                sc.render.spp, scene::render_mode_names()[size_t(sc.render.mode)].c_str());
+    std::printf("  %-15s %zu (curly volumes)\n", "hair quads", model.styled.volumes.size());
+    std::printf("  %-15s %zu\n", "hairs", model.strands.size());
+    std::printf("  %-15s %.3f s (head %.3f, scalp %.3f, style %.3f, hair %.3f)\n", "modeling",
+                model.total_seconds(), model.head_seconds, model.scalp_seconds, model.style_seconds,
+                model.hair_seconds);
+    for (const auto& [label, value] : r.stats)
+      std::printf("  %-15s %s\n", label.c_str(), value.c_str());
   }
   return 0;
 }

@@ -71,25 +71,38 @@ std::array<Vec3, 3> texel_jacobian(const StraightTexel& tx, const Vec3& p) {
 }
 
 bool texel_inverse(const StraightTexel& tx, const Vec3& p, Vec3* uvs) {
-  Vec3 x = *uvs;
-  for (int it = 0; it < 12; ++it) {
-    Vec3 f = texel_point(tx, x) - p;
-    auto J = texel_jacobian(tx, x);
+  // Newton in double: the map is trilinear, so from a start inside the texel a few
+  // steps converge quadratically; float rounding would stall the stopping test.
+  using D3 = glm::dvec3;
+  D3 c[8];
+  for (int k = 0; k < 8; ++k) c[k] = D3(tx.corners[size_t(k)]);
+  const D3 target(p);
+  D3 x(*uvs);
+  for (int it = 0; it < 16; ++it) {
+    const double u = x.x, v = x.y, s = x.z;
+    D3 q0 = (1 - v) * ((1 - u) * c[0] + u * c[1]) + v * ((1 - u) * c[2] + u * c[3]);
+    D3 q1 = (1 - v) * ((1 - u) * c[4] + u * c[5]) + v * ((1 - u) * c[6] + u * c[7]);
+    D3 f = (1 - s) * q0 + s * q1 - target;
+    D3 ju = (1 - s) * ((1 - v) * (c[1] - c[0]) + v * (c[3] - c[2])) +
+            s * ((1 - v) * (c[5] - c[4]) + v * (c[7] - c[6]));
+    D3 jv = (1 - s) * ((1 - u) * (c[2] - c[0]) + u * (c[3] - c[1])) +
+            s * ((1 - u) * (c[6] - c[4]) + u * (c[7] - c[5]));
+    D3 js = q1 - q0;
     // Cramer's rule on J dx = -f.
-    Vec3 c12 = glm::cross(J[1], J[2]);
-    float det = glm::dot(J[0], c12);
-    if (!(std::fabs(det) > 1e-30f)) break;
-    Vec3 dx = -Vec3(glm::dot(f, c12), glm::dot(J[0], glm::cross(f, J[2])),
-                    glm::dot(J[0], glm::cross(J[1], f))) /
-              det;
+    D3 c12 = glm::cross(jv, js);
+    double det = glm::dot(ju, c12);
+    if (!(std::fabs(det) > 1e-300)) break;
+    D3 dx =
+        -D3(glm::dot(f, c12), glm::dot(ju, glm::cross(f, js)), glm::dot(ju, glm::cross(jv, f))) /
+        det;
     x += dx;
-    if (!std::isfinite(x.x + x.y + x.z)) break;
-    if (glm::dot(dx, dx) < 1e-14f) {
-      *uvs = x;
+    if (!std::isfinite(x.x + x.y + x.z) || glm::dot(x, x) > 1e6) break;
+    if (glm::dot(dx, dx) < 1e-20) {
+      *uvs = Vec3(x);
       return true;
     }
   }
-  *uvs = x;
+  *uvs = Vec3(x);
   return false;
 }
 

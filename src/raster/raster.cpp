@@ -494,8 +494,12 @@ Image render(const RasterInput& in, RasterStats* stats_out, bool progress_enable
     glClearBufferfv(GL_DEPTH, 0, &one);
     glUniform1i(loc("u_hair"), 0);
     head_mesh.draw();
+    // Prism faces wind counter-clockwise seen from outside (corners turn about the
+    // tangent): back faces can go.
+    glEnable(GL_CULL_FACE);
     glUniform1i(loc("u_hair"), 1);
     hair_mesh.draw();
+    glDisable(GL_CULL_FACE);
     check_gl("drawing");
     target.read(0, &pixels);
     for (int y = 0; y < H; ++y)

@@ -181,7 +181,8 @@ float TexelIntegrator::transmittance(const Vec3& org, const Vec3& dir, float tne
   double tau = optical_depth(s.intervals, org, dir, in_.scene->render.texel.steps, footprint, s);
   // Each fibre crossed passes 1 - opacity of the light, as in the strand renderer, so one
   // unit of fibre optical depth attenuates by -log(1 - opacity).
-  const double per_fibre = -std::log(std::max(1e-6, 1.0 - double(in_.scene->material.hair.opacity)));
+  const double per_fibre =
+      -std::log(std::max(1e-6, 1.0 - double(in_.scene->material.hair.opacity)));
   return float(std::exp(-per_fibre * tau));
 }
 

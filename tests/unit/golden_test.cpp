@@ -10,8 +10,8 @@
 #include <nlohmann/json.hpp>
 
 #include "image/image_io.h"
-#include "render/render.h"
 #include "scene/model.h"
+#include "still/still.h"
 
 using namespace tressel;
 namespace fs = std::filesystem;
@@ -22,10 +22,7 @@ Image render_case(const fs::path& scene_file) {
   scene::Scene sc = scene::load_scene(scene_file.string());
   accel::Device device;
   scene::Model m = scene::build_model(sc, device);
-  accel::CurveSet cs =
-      render::make_curve_set(m.strands, sc.material.hair.opacity, sc.render.curve_splits);
-  accel::RenderScene rs(device, &m.head, &cs, {});
-  return render::render({&sc, &m.head, &cs, &rs}, nullptr, false);
+  return still::render(sc, m, device, false).image;  // in the case's render.mode
 }
 
 std::vector<fs::path> cases() {
@@ -55,8 +52,10 @@ TEST_P(Golden, MatchesReference) {
   Image ref = image::read_image((dir / "reference.exr").string());
   // A blank render would pass a loose metric against a blank reference: insist on content.
   double coverage = 0;
+  const int cov = actual.channel("coverage");
+  ASSERT_GE(cov, 0);
   for (int y = 0; y < actual.height; ++y)
-    for (int x = 0; x < actual.width; ++x) coverage += actual.pixel(x, y)[5];
+    for (int x = 0; x < actual.width; ++x) coverage += actual.pixel(x, y)[cov];
   EXPECT_GT(coverage, 0.05 * actual.width * actual.height) << "the render shows almost no hair";
 
   image::Comparison c = image::compare(actual, ref, 3, tol["threshold"].get<float>());

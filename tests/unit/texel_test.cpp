@@ -1,0 +1,267 @@
+// Straight texels: the inverse map, the exact clip, density maps, and the texel
+// integrator's march (transmittance against exp(-sigma d), independence of the step).
+#include "hair/texel.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "core/rng.h"
+#include "render/texels.h"
+#include "scene/model.h"
+
+using namespace tressel;
+
+namespace {
+
+/// A texel whose corners are `c` (METHOD order), with its volume's four edges
+/// the straight lines between them, uniform density `n` hairs per unit (u,v) area
+/// on an m x m map, and radius r everywhere.
+hair::TexelSet single_texel(const std::array<Vec3, 8>& c, float n, float r, int m = 4) {
+  hair::TexelSet ts;
+  hair::StraightTexel tx{0, 0.0f, 1.0f, c};
+  ts.texels = {tx};
+  CurlyVolume vol;
+  for (int e = 0; e < 4; ++e)
+    for (int k = 0; k < 4; ++k) vol.edge[e].points.push_back(glm::mix(c[e], c[4 + e], k / 3.0f));
+  ts.volumes = {vol};
+  hair::DensityMap d;
+  d.size = m;
+  for (int s = m; s >= 1; s /= 2) d.levels.emplace_back(size_t(s) * s, n);
+  ts.density = {d};
+  std::array<float, 17> alive;
+  alive.fill(1.0f);
+  ts.survival = {alive};
+  ts.color = {Vec3(-1)};
+  ts.root_radius = ts.tip_radius = r;
+  Bounds3 b;
+  for (const Vec3& p : c) b.extend(p);
+  ts.bounds = {b};
+  float w = INFINITY;
+  for (int e = 0; e < 2; ++e) {
+    const Vec3* q = &c[size_t(4 * e)];
+    w = std::min({w, glm::length(q[1] - q[0]), glm::length(q[2] - q[0])});
+  }
+  ts.width = {w};
+  return ts;
+}
+
+std::array<Vec3, 8> box_corners(const Vec3& size) {
+  std::array<Vec3, 8> c;
+  for (int k = 0; k < 8; ++k)
+    c[size_t(k)] = Vec3(k & 1 ? size.x : 0, k & 2 ? size.y : 0, k & 4 ? size.z : 0);
+  return c;
+}
+
+/// A curved-looking straight texel: the far end turned 35 degrees and shifted, every
+/// corner jittered by up to 15% of the width.
+std::array<Vec3, 8> twisted_corners(uint64_t seed) {
+  Rng rng(seed);
+  std::array<Vec3, 8> c = box_corners(Vec3(0.1f, 0.08f, 0.3f));
+  const float a = radians(35.0f);
+  for (int k = 4; k < 8; ++k) {
+    Vec3 p = c[size_t(k)] - Vec3(0.05f, 0.04f, 0);
+    c[size_t(k)] =
+        Vec3(std::cos(a) * p.x - std::sin(a) * p.y, std::sin(a) * p.x + std::cos(a) * p.y, p.z) +
+        Vec3(0.05f + 0.03f, 0.04f + 0.02f, 0);
+  }
+  for (Vec3& p : c) p += 0.015f * Vec3(rng.uniform(), rng.uniform(), rng.uniform()) - 0.0075f;
+  return c;
+}
+
+struct Bench {
+  scene::Scene sc;
+  accel::Device device{1};
+  hair::TexelSet ts;
+  accel::RenderScene head{device, nullptr, nullptr, {}};
+  std::unique_ptr<accel::TexelScene> tscene;
+  std::unique_ptr<render::TexelIntegrator> integrator;
+  explicit Bench(hair::TexelSet set, float opacity = 0.5f) : ts(std::move(set)) {
+    sc.lights.clear();
+    sc.material.hair.opacity = opacity;
+    tscene =
+        std::make_unique<accel::TexelScene>(device, ts.bounds, render::clip_texel_callback, &ts);
+    integrator = std::make_unique<render::TexelIntegrator>(
+        render::TexelInput{&sc, nullptr, &ts, &head, tscene.get()}, false);
+  }
+};
+
+}  // namespace
+
+TEST(Texel, InverseMapRoundTripsInsideATexel) {
+  for (uint64_t seed = 1; seed <= 4; ++seed) {
+    hair::StraightTexel tx{0, 0, 1, twisted_corners(seed)};
+    const float size = 0.08f;  // the texel's smallest width
+    Rng rng(seed, 9);
+    for (int i = 0; i < 500; ++i) {
+      Vec3 uvs(rng.uniform(), rng.uniform(), rng.uniform());
+      Vec3 p = hair::texel_point(tx, uvs);
+      Vec3 back(0.5f);
+      ASSERT_TRUE(hair::texel_inverse(tx, p, &back)) << "seed " << seed << " uvs " << uvs.x;
+      EXPECT_LT(glm::length(hair::texel_point(tx, back) - p), 1e-5f * size);
+      EXPECT_LT(glm::length(back - uvs), 1e-4f);
+    }
+  }
+}
+
+TEST(Texel, ClipFindsTheExactIntervalOfABox) {
+  hair::StraightTexel tx{0, 0, 1, box_corners(Vec3(0.2f, 0.1f, 1.0f))};
+  float t0, t1;
+  ASSERT_TRUE(hair::clip_texel(tx, Vec3(-1, 0.05f, 0.5f), Vec3(1, 0, 0), 0, INFINITY, &t0, &t1));
+  EXPECT_NEAR(t0, 1.0f, 1e-5f);
+  EXPECT_NEAR(t1, 1.2f, 1e-5f);
+  // Origin inside: the interval starts at tnear.
+  ASSERT_TRUE(hair::clip_texel(tx, Vec3(0.1f, 0.05f, 0.5f), Vec3(0, 0, 1), 0, INFINITY, &t0, &t1));
+  EXPECT_EQ(t0, 0.0f);
+  EXPECT_NEAR(t1, 0.5f, 1e-5f);
+  EXPECT_FALSE(hair::clip_texel(tx, Vec3(-1, 0.5f, 0.5f), Vec3(1, 0, 0), 0, INFINITY, &t0, &t1));
+  EXPECT_FALSE(hair::clip_texel(tx, Vec3(-1, 0.05f, 0.5f), Vec3(1, 0, 0), 0, 0.9f, &t0, &t1));
+}
+
+TEST(Texel, ClipEndsAreOnTheBoundaryOfATwistedTexel) {
+  hair::StraightTexel tx{0, 0, 1, twisted_corners(7)};
+  Rng rng(11);
+  int hits = 0;
+  for (int i = 0; i < 300; ++i) {
+    Vec3 target = hair::texel_point(tx, Vec3(rng.uniform(), rng.uniform(), rng.uniform()));
+    Vec3 org = target + 2.0f * glm::normalize(Vec3(rng.uniform() - 0.5f, rng.uniform() - 0.5f,
+                                                   rng.uniform() - 0.5f));
+    Vec3 dir = glm::normalize(target - org);
+    float t0, t1;
+    ASSERT_TRUE(hair::clip_texel(tx, org, dir, 0, INFINITY, &t0, &t1));
+    ++hits;
+    auto inside = [&](float t) {
+      Vec3 uvs(0.5f);
+      if (!hair::texel_inverse(tx, org + t * dir, &uvs)) return false;
+      return glm::all(glm::greaterThanEqual(uvs, Vec3(-1e-5f))) &&
+             glm::all(glm::lessThanEqual(uvs, Vec3(1 + 1e-5f)));
+    };
+    const float eps = 1e-3f;
+    EXPECT_TRUE(inside(t0 + eps) && inside(t1 - eps));
+    EXPECT_FALSE(inside(t0 - eps));
+    EXPECT_FALSE(inside(t1 + eps));
+  }
+  EXPECT_EQ(hits, 300);
+}
+
+TEST(Texel, HomogeneousTransmittanceIsExpOfSigmaD) {
+  // 100 hairs per unit (u,v) over a 0.2 x 0.2 cross-section: 2500 per unit area,
+  // each 0.002 wide, so sigma = 5 per unit length across the fibres.
+  const float n = 100, r = 0.001f, sigma = n / (0.2f * 0.2f) * 2 * r;
+  Bench b(single_texel(box_corners(Vec3(0.2f, 0.2f, 1.0f)), n, r), 0.5f);
+  const double per_fibre = -std::log(1.0 - 0.5);
+  for (float d : {0.03f, 0.1f, 0.17f}) {
+    // Starting inside, across the fibres (x), for a known length d.
+    float T = b.integrator->transmittance(Vec3(0.01f, 0.1f, 0.5f), Vec3(1, 0, 0), 0, d,
+                                          *std::make_unique<render::TexelIntegrator::Scratch>());
+    EXPECT_NEAR(T, std::exp(-per_fibre * sigma * d), 1e-5) << "d = " << d;
+  }
+  // From outside, through the whole width and out: d = 0.2.
+  render::TexelIntegrator::Scratch s;
+  EXPECT_NEAR(b.integrator->transmittance(Vec3(-1, 0.1f, 0.5f), Vec3(1, 0, 0), 0, INFINITY, s),
+              std::exp(-per_fibre * sigma * 0.2), 1e-5);
+  // At 30 degrees to the fibres, only sin(30) = 1/2 of the cross-section shows.
+  Vec3 dir = glm::normalize(Vec3(std::sin(radians(30.0f)), 0, std::cos(radians(30.0f))));
+  float len = 0.2f / dir.x;  // from x = 0 to x = 0.2
+  b.tscene->gather(Vec3(0, 0.1f, 0.2f) - 0.5f * dir, dir, 0, INFINITY, &s.intervals);
+  ASSERT_EQ(s.intervals.size(), 1u);
+  EXPECT_NEAR(s.intervals[0].t1 - s.intervals[0].t0, len, 1e-5);
+  double tau =
+      b.integrator->optical_depth(s.intervals, Vec3(0, 0.1f, 0.2f) - 0.5f * dir, dir, 4, 0, s);
+  EXPECT_NEAR(tau, sigma * 0.5 * len, 1e-4 * sigma * len);
+  // Opacity 0 fibres block nothing in shadows.
+  Bench clear(single_texel(box_corners(Vec3(0.2f, 0.2f, 1.0f)), n, r), 0.0f);
+  EXPECT_FLOAT_EQ(
+      clear.integrator->transmittance(Vec3(-1, 0.1f, 0.5f), Vec3(1, 0, 0), 0, INFINITY, s), 1.0f);
+}
+
+TEST(Texel, MarchIsIndependentOfTheStepAsStepsShrink) {
+  // A twisted texel with a density map that jumps by up to +-80% from cell to cell
+  // (cells smaller than a default step): the march integrates a varying sigma, so
+  // coarse steps err. The error must fall as the steps shrink: measured 22% at 0.5
+  // steps per width, 1.2% at the default 4, 0.025% at 32; asserted 2% and 0.1%.
+  hair::TexelSet ts = single_texel(twisted_corners(3), 60, 0.001f, 8);
+  Rng rng(5);
+  for (auto& l : ts.density[0].levels)
+    for (float& v : l) v = 60.0f * (0.2f + 1.6f * rng.uniform());
+  Bench b(std::move(ts));
+  render::TexelIntegrator::Scratch s;
+  double err_coarse = 0, err_default = 0, err_fine = 0, total = 0;
+  for (int i = 0; i < 40; ++i) {
+    Vec3 target =
+        hair::texel_point(b.ts.texels[0], Vec3(rng.uniform(), rng.uniform(), rng.uniform()));
+    Vec3 org = target + glm::normalize(Vec3(rng.uniform() - 0.5f, rng.uniform() - 0.5f, 0.3f));
+    Vec3 dir = glm::normalize(target - org);
+    b.tscene->gather(org, dir, 0, INFINITY, &s.intervals);
+    ASSERT_EQ(s.intervals.size(), 1u);
+    auto iv = s.intervals;
+    double ref = b.integrator->optical_depth(iv, org, dir, 256, 0, s);
+    ASSERT_GT(ref, 0);
+    err_coarse += std::fabs(b.integrator->optical_depth(iv, org, dir, 0.5f, 0, s) - ref);
+    err_default += std::fabs(b.integrator->optical_depth(iv, org, dir, 4, 0, s) - ref);
+    err_fine += std::fabs(b.integrator->optical_depth(iv, org, dir, 32, 0, s) - ref);
+    total += ref;
+  }
+  std::printf("march relative error: 0.5 steps %.5f, 4 steps %.5f, 32 steps %.5f\n",
+              err_coarse / total, err_default / total, err_fine / total);
+  EXPECT_LT(err_default, 0.02 * total);
+  EXPECT_LT(err_fine, 0.001 * total);
+  EXPECT_LT(err_fine, err_default);
+  EXPECT_LT(err_default, err_coarse);
+}
+
+TEST(Texel, RadianceMarchConvergesAndMatchesAnalyticSlab) {
+  // A homogeneous slab seen across its fibres, lit by one unshadowed light and no
+  // ambient: brightness = (1 - exp(-sigma d)) * Psi, independent of the step.
+  const float n = 100, r = 0.001f, sigma = n / (0.2f * 0.2f) * 2 * r;
+  Bench b(single_texel(box_corners(Vec3(0.2f, 0.2f, 1.0f)), n, r));
+  scene::Light l;
+  l.direction = glm::normalize(Vec3(0, 1, 1));
+  l.shadows = false;
+  b.sc.lights = {l};
+  b.sc.render.ambient = Vec3(0);
+  render::TexelIntegrator integ({&b.sc, nullptr, &b.ts, &b.head, b.tscene.get()}, false);
+  render::TexelIntegrator::Scratch s;
+  Vec3 org(-1, 0.1f, 0.5f), dir(1, 0, 0);
+  Vec3 psi = render::kajiya_kay(b.sc.material.hair, Vec3(0, 0, 1), l.direction, dir) * l.intensity *
+             l.color;
+  for (float steps : {1.0f, 4.0f, 64.0f}) {
+    auto rad = integ.march(org, dir, INFINITY, 0, steps, s);
+    EXPECT_NEAR(rad.transmittance, std::exp(-sigma * 0.2f), 1e-5);
+    EXPECT_NEAR(rad.L.x, (1 - std::exp(-sigma * 0.2f)) * psi.x, 1e-4 * psi.x) << steps;
+    EXPECT_GT(rad.depth, 1.0f);
+  }
+}
+
+TEST(Texel, DensityMapsKeepEveryHairAndLevelsKeepTheMean) {
+  scene::Scene sc = scene::default_scene();
+  accel::Device device;
+  scene::Model m = scene::build_model(sc, device);
+  hair::TexelSet ts = hair::make_texel_set(m.styled, m.strands, sc.hair, {0.1f, 8});
+  EXPECT_EQ(ts.size(), hair::straight_texels(m.styled).size());
+  EXPECT_EQ(ts.density.size(), m.styled.volumes.size());
+  std::vector<size_t> per_volume(m.styled.volumes.size(), 0);
+  for (uint32_t v : m.strands.volume) ++per_volume[v];
+  double total = 0;
+  for (size_t v = 0; v < ts.density.size(); ++v) {
+    const hair::DensityMap& d = ts.density[v];
+    ASSERT_EQ(d.size, 8);
+    ASSERT_EQ(d.levels.size(), 4u);  // 8, 4, 2, 1
+    for (const auto& level : d.levels) {
+      double mean = 0;
+      for (float x : level) mean += x;
+      mean /= double(level.size());  // hairs per unit (u,v) area = hairs in the volume
+      EXPECT_NEAR(mean, double(per_volume[v]), 1e-3 * (1 + per_volume[v]));
+    }
+    total += d.levels.back()[0];
+    EXPECT_FLOAT_EQ(ts.survival[v][0], per_volume[v] ? 1.0f : 0.0f);
+    EXPECT_LE(ts.survival[v][16], ts.survival[v][0]);
+  }
+  EXPECT_NEAR(total, double(m.strands.size()), 1.0);
+  // Every texel lies inside its box and has a positive width.
+  for (size_t k = 0; k < ts.size(); ++k) {
+    EXPECT_GT(ts.width[k], 0);
+    Vec3 c = hair::texel_point(ts.texels[k], Vec3(0.5f));
+    EXPECT_TRUE(ts.bounds[k].contains(c, 1e-6f));
+  }
+}

@@ -86,6 +86,23 @@ sed 's/h.hair/short.hair/' "$work/fromfile.json" >"$work/short.json"
 "$tressel" render "$work/short.json" -o "$work/short.exr" 2>"$work/err"; rc=$?
 [ $rc -eq 1 ] && grep -q 'short.hair: truncated' "$work/err" && [ ! -e "$work/short.exr" ]; check "a truncated .hair file fails with its message" $?
 
+# Render modes: texels and the raster reference, and what they refuse.
+"$tressel" render --mode texels --width 40 --height 40 --spp 1 -o "$work/tx.exr" >"$work/stats" 2>"$work/progress"; rc=$?
+[ $rc -eq 0 ] && [ -s "$work/tx.exr" ] && grep -q 'straight texels' "$work/stats" && grep -q 'mode texels' "$work/stats" &&
+  grep -q 'light cache: 100%' "$work/progress" && grep -q 'rendering texels: 100%' "$work/progress"; check "--mode texels renders with progress and texel stats" $?
+"$tressel" render --mode raster --width 40 --height 40 --spp 16 -o "$work/ra.exr" >"$work/stats" 2>"$work/progress"; rc=$?
+[ $rc -eq 0 ] && [ -s "$work/ra.exr" ] && grep -q '16 samples = 4x multisampling x 4 jittered passes' "$work/stats" &&
+  grep -q 'rasterizing: 100%' "$work/progress"; check "--mode raster renders 16 samples as 4x MSAA x 4 passes" $?
+"$tressel" render --mode paint -o "$work/p.exr" 2>"$work/err"; rc=$?
+[ $rc -eq 1 ] && grep -q 'must be strands, texels or raster' "$work/err" && [ ! -e "$work/p.exr" ]; check "unknown --mode is rejected" $?
+sed 's/"spp": 1,/"spp": 1, "mode": "texels",/' "$work/fromfile.json" >"$work/fromfile_texels.json"
+"$tressel" render "$work/fromfile_texels.json" -o "$work/ft.exr" 2>"$work/err"; rc=$?
+[ $rc -eq 1 ] && grep -q '/render/mode: "texels" needs curly volumes' "$work/err" && [ ! -e "$work/ft.exr" ]; check "texels of a hair file: clear error, no output" $?
+__EGL_VENDOR_LIBRARY_FILENAMES=/nonexistent.json "$tressel" render --mode raster --width 16 --height 16 -o "$work/nogl.exr" 2>"$work/err"; rc=$?
+[ $rc -eq 3 ] && grep -q 'OpenGL: EGL' "$work/err" && [ ! -e "$work/nogl.exr" ]; check "no EGL: exit 3 with the reason, no output" $?
+LIBGL_DRIVERS_PATH=/nonexistent EGL_LOG_LEVEL=fatal "$tressel" render --mode raster --width 16 --height 16 -o "$work/nodrv.exr" 2>"$work/err"; rc=$?
+[ $rc -eq 3 ] && grep -q 'OpenGL: eglInitialize failed' "$work/err" && [ ! -e "$work/nodrv.exr" ]; check "no GL driver: exit 3 with the reason, no output" $?
+
 # Image comparison for scripts: equal images pass, different ones fail the given limits.
 g=$src/tests/golden
 "$tressel" diff "$g/short_hair_small/reference.exr" "$g/short_hair_small/reference.exr" --fail-rmse 0 >/dev/null; check "diff of an image with itself passes" $?

@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <glm/gtc/matrix_transform.hpp>
 #include <glm/gtc/type_ptr.hpp>
+#include <mutex>
 
 #include "core/error.h"
 #include "core/progress.h"
@@ -35,6 +36,42 @@ void check_gl(const char* what) {
     throw ExternalError("OpenGL: " + std::string(what) + " failed (error " + hex(e) + ")");
 }
 
+/// The EGL display of the surfaceless platform, initialized once per process and
+/// kept: EGL hands back the same display on every call anyway, and terminating it
+/// unloads the driver (whose few bytes of internal state would then show up as
+/// leaks from an unknown module under LeakSanitizer).
+EGLDisplay surfaceless_display(const char* hint) {
+  static EGLDisplay display = EGL_NO_DISPLAY;
+  static std::string failure;
+  static std::once_flag once;
+  std::call_once(once, [&] {
+    if (!epoxy_has_egl()) {
+      failure = "OpenGL: no EGL library could be loaded";
+      return;
+    }
+    if (!epoxy_has_egl_extension(EGL_NO_DISPLAY, "EGL_MESA_platform_surfaceless") ||
+        !epoxy_has_egl_extension(EGL_NO_DISPLAY, "EGL_EXT_platform_base")) {
+      failure = "OpenGL: EGL lacks the surfaceless platform";
+      return;
+    }
+    EGLDisplay d =
+        eglGetPlatformDisplayEXT(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr);
+    EGLint major = 0, minor = 0;
+    if (d == EGL_NO_DISPLAY || !eglInitialize(d, &major, &minor)) {
+      failure = "OpenGL: eglInitialize failed (EGL error " + hex(unsigned(eglGetError())) + ")";
+      return;
+    }
+    if (!epoxy_has_egl_extension(d, "EGL_KHR_no_config_context") &&
+        !epoxy_has_egl_extension(d, "EGL_MESA_configless_context")) {
+      failure = "OpenGL: EGL cannot make a context without a config";
+      return;
+    }
+    display = d;
+  });
+  if (display == EGL_NO_DISPLAY) throw ExternalError(failure + hint);
+  return display;
+}
+
 /// A headless OpenGL 3.3 core context on EGL's surfaceless platform (no window,
 /// no config, no surface; drawing goes to framebuffer objects).
 class Context {
@@ -43,21 +80,7 @@ class Context {
     const char* hint =
         " (the raster mode needs EGL with EGL_MESA_platform_surfaceless: on Debian the packages "
         "libegl1, libegl-mesa0 and libgl1-mesa-dri)";
-    if (!epoxy_has_egl())
-      throw ExternalError("OpenGL: no EGL library could be loaded" + std::string(hint));
-    if (!epoxy_has_egl_extension(EGL_NO_DISPLAY, "EGL_MESA_platform_surfaceless") ||
-        !epoxy_has_egl_extension(EGL_NO_DISPLAY, "EGL_EXT_platform_base"))
-      throw ExternalError("OpenGL: EGL lacks the surfaceless platform" + std::string(hint));
-    display_ =
-        eglGetPlatformDisplayEXT(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr);
-    EGLint major = 0, minor = 0;
-    if (display_ == EGL_NO_DISPLAY || !eglInitialize(display_, &major, &minor))
-      throw ExternalError("OpenGL: eglInitialize failed (EGL error " +
-                          hex(unsigned(eglGetError())) + ")" + hint);
-    initialized_ = true;
-    if (!epoxy_has_egl_extension(display_, "EGL_KHR_no_config_context") &&
-        !epoxy_has_egl_extension(display_, "EGL_MESA_configless_context"))
-      throw ExternalError("OpenGL: EGL cannot make a context without a config" + std::string(hint));
+    display_ = surfaceless_display(hint);
     if (!eglBindAPI(EGL_OPENGL_API))
       throw ExternalError("OpenGL: EGL has no desktop OpenGL (EGL error " +
                           hex(unsigned(eglGetError())) + ")" + hint);
@@ -72,16 +95,15 @@ class Context {
     if (context_ == EGL_NO_CONTEXT)
       throw ExternalError("OpenGL: could not create a 3.3 core context (EGL error " +
                           hex(unsigned(eglGetError())) + ")" + hint);
-    if (!eglMakeCurrent(display_, EGL_NO_SURFACE, EGL_NO_SURFACE, context_))
+    if (!eglMakeCurrent(display_, EGL_NO_SURFACE, EGL_NO_SURFACE, context_)) {
+      eglDestroyContext(display_, context_);
       throw ExternalError("OpenGL: eglMakeCurrent failed (EGL error " +
                           hex(unsigned(eglGetError())) + ")");
+    }
   }
   ~Context() {
-    if (context_ != EGL_NO_CONTEXT) {
-      eglMakeCurrent(display_, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
-      eglDestroyContext(display_, context_);
-    }
-    if (initialized_) eglTerminate(display_);
+    eglMakeCurrent(display_, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
+    eglDestroyContext(display_, context_);
   }
   Context(const Context&) = delete;
   Context& operator=(const Context&) = delete;
@@ -89,7 +111,6 @@ class Context {
  private:
   EGLDisplay display_ = EGL_NO_DISPLAY;
   EGLContext context_ = EGL_NO_CONTEXT;
-  bool initialized_ = false;
 };
 
 const char* kVertexShader = R"(#version 330 core

@@ -63,6 +63,7 @@ class TexelIntegrator {
   Image render(RenderStats* stats, bool progress) const;
 
   double cache_seconds() const { return cache_seconds_; }
+  size_t cache_bytes() const { return cache_.size() * sizeof(float); }
   const TexelInput& input() const { return in_; }
 
  private:

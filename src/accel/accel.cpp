@@ -390,8 +390,6 @@ namespace tressel::accel {
 
 struct TexelScene::Geometry {
   const std::vector<Bounds3>* bounds;
-  ClipFn clip;
-  const void* user;
 };
 
 namespace {
@@ -418,20 +416,27 @@ void texel_intersect(const RTCIntersectFunctionNArguments* args) {
          RTCRayN_org_z(ray, args->N, 0));
   Vec3 d(RTCRayN_dir_x(ray, args->N, 0), RTCRayN_dir_y(ray, args->N, 0),
          RTCRayN_dir_z(ray, args->N, 0));
-  float t0, t1;
+  const Bounds3& b = (*g->bounds)[args->primID];
+  float t0 = RTCRayN_tnear(ray, args->N, 0), t1 = RTCRayN_tfar(ray, args->N, 0);
+  for (int a = 0; a < 3; ++a) {
+    if (d[a] == 0) {
+      if (o[a] < b.lo[a] || o[a] > b.hi[a]) return;
+      continue;
+    }
+    float inv = 1.0f / d[a], ta = (b.lo[a] - o[a]) * inv, tb = (b.hi[a] - o[a]) * inv;
+    if (ta > tb) std::swap(ta, tb);
+    t0 = std::max(t0, ta), t1 = std::min(t1, tb);
+  }
   // Never report a hit: the ray's tfar stays put, so traversal visits every texel.
-  if (g->clip(g->user, args->primID, o, d, RTCRayN_tnear(ray, args->N, 0),
-              RTCRayN_tfar(ray, args->N, 0), &t0, &t1))
-    gc->out->push_back({args->primID, t0, t1});
+  if (t0 <= t1) gc->out->push_back({args->primID, t0, t1});
 }
 
 void texel_occluded(const RTCOccludedFunctionNArguments*) {}
 
 }  // namespace
 
-TexelScene::TexelScene(Device& device, const std::vector<Bounds3>& bounds, ClipFn clip,
-                       const void* user)
-    : device_(device), geometry_(new Geometry{&bounds, clip, user}) {
+TexelScene::TexelScene(Device& device, const std::vector<Bounds3>& bounds)
+    : device_(device), geometry_(new Geometry{&bounds}) {
   auto t0 = std::chrono::steady_clock::now();
   RTCDevice dev = static_cast<RTCDevice>(device.handle());
   RTCScene s = rtcNewScene(dev);

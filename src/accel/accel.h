@@ -119,26 +119,25 @@ class RenderScene {
   double build_seconds_ = 0;
 };
 
-/// One texel's stretch of a ray, [t0, t1].
+/// A ray's stretch [t0, t1] through one texel's bounding box.
 struct TexelInterval {
   uint32_t texel;
   float t0, t1;
 };
 
-/// Straight texels as Embree user geometry (one primitive per texel, bounded by
-/// its box). A query gathers every texel the ray crosses, with its exact
-/// interval, so the integrator can composite overlapping texels in depth order.
+/// Straight texels as Embree user geometry, one primitive per texel bounded by
+/// its box. A query gathers every texel whose box the ray crosses, with the
+/// stretch inside the box; the integrator clips exactly (hair::clip_texel) only
+/// the texels its march reaches, in depth order, so texels behind an opaque
+/// layer cost no clip.
 class TexelScene {
  public:
-  /// The exact clip of texel `prim` against the ray, as hair::clip_texel.
-  using ClipFn = bool (*)(const void* user, uint32_t prim, const Vec3& org, const Vec3& dir,
-                          float tnear, float tfar, float* t0, float* t1);
-  TexelScene(Device& device, const std::vector<Bounds3>& bounds, ClipFn clip, const void* user);
+  TexelScene(Device& device, const std::vector<Bounds3>& bounds);
   ~TexelScene();
   TexelScene(const TexelScene&) = delete;
   TexelScene& operator=(const TexelScene&) = delete;
 
-  /// Replaces *out with the intervals of the texels crossed over (tnear, tfar),
+  /// Replaces *out with the box stretches of the texels crossed over (tnear, tfar),
   /// sorted by t0 (then texel id, so the order never depends on traversal).
   void gather(const Vec3& org, const Vec3& dir, float tnear, float tfar,
               std::vector<TexelInterval>* out) const;

@@ -11,12 +11,6 @@
 
 namespace tressel::render {
 
-bool clip_texel_callback(const void* user, uint32_t texel, const Vec3& org, const Vec3& dir,
-                         float tnear, float tfar, float* t0, float* t1) {
-  const auto* ts = static_cast<const hair::TexelSet*>(user);
-  return hair::clip_texel(ts->texels[texel], org, dir, tnear, tfar, t0, t1);
-}
-
 namespace {
 
 /// The point's (u, v, s) in texel `k`, warm-started from *uvs; false if it lies outside.
@@ -37,46 +31,64 @@ bool locate(const hair::StraightTexel& tx, const Vec3& p, Vec3* uvs) {
   return true;
 }
 
-/// Marches the intervals along a ray in depth order. Between consecutive interval
-/// ends the set of texels the ray is inside is fixed; that stretch is cut into equal
-/// steps no longer than the smallest active texel's width / steps, and at each step's
-/// midpoint `visit(texel, uvs)` is called for every texel that holds it, then
-/// `step_end(t, dt)`, which returns false to stop.
+/// Marches a ray through its texels in depth order. `iv` are box stretches sorted
+/// by entry; a texel is clipped exactly (hair::clip_texel) only when the march
+/// reaches its box, so texels behind an opaque layer cost nothing. Between
+/// consecutive ends of the exact stretches the set of texels the ray is inside is
+/// fixed; that stretch is cut into equal steps no longer than the smallest active
+/// texel's width / steps, and at each step's midpoint `visit(texel, uvs)` is called
+/// for every texel that holds it, then `step_end(t, dt)`, which returns false to stop.
 template <class Visit, class StepEnd>
 void march_intervals(const hair::TexelSet& ts, const std::vector<accel::TexelInterval>& iv,
                      const Vec3& org, const Vec3& dir, float steps, TexelIntegrator::Scratch& s,
                      Visit&& visit, StepEnd&& step_end) {
+  using Span = TexelIntegrator::Scratch::Span;
   if (iv.empty()) return;
-  std::vector<float> ev;
-  ev.reserve(2 * iv.size());
-  for (const auto& i : iv) ev.push_back(i.t0), ev.push_back(i.t1);
-  std::sort(ev.begin(), ev.end());
   s.uvs.assign(iv.size(), Vec3(0.5f));
+  s.ready.clear();
   s.active.clear();
   const float dir_len = glm::length(dir);
-  size_t next = 0;
-  for (size_t e = 0; e + 1 < ev.size(); ++e) {
-    const float a = ev[e], b = ev[e + 1];
-    if (!(b > a)) continue;
-    while (next < iv.size() && iv[next].t0 <= a) s.active.push_back(int(next++));
-    s.active.erase(std::remove_if(s.active.begin(), s.active.end(),
-                                  [&](int i) { return iv[size_t(i)].t1 <= a; }),
-                   s.active.end());
-    if (s.active.empty()) continue;
-    float h = INFINITY;
-    for (int i : s.active) h = std::min(h, ts.width[iv[size_t(i)].texel] / steps);
-    h /= dir_len;  // world length to ray parameter
-    const int n = std::max(1, int(std::ceil((b - a) / h)));
-    const float dt = (b - a) / float(n);
-    for (int j = 0; j < n; ++j) {
-      const float t = a + (j + 0.5f) * dt;
-      const Vec3 p = org + t * dir;
-      for (int i : s.active) {
-        const uint32_t k = iv[size_t(i)].texel;
-        if (locate(ts.texels[k], p, &s.uvs[size_t(i)])) visit(k, s.uvs[size_t(i)]);
-      }
-      if (!step_end(t, dt * dir_len)) return;
+  size_t next = 0;  // the first box not yet clipped
+  float a = iv[0].t0;
+  for (;;) {
+    while (next < iv.size() && iv[next].t0 <= a) {
+      float t0, t1;
+      if (hair::clip_texel(ts.texels[iv[next].texel], org, dir, iv[next].t0, iv[next].t1, &t0, &t1))
+        s.ready.push_back({int(next), t0, t1});
+      ++next;
     }
+    for (size_t r = 0; r < s.ready.size();)
+      if (s.ready[r].t0 <= a) {
+        s.active.push_back(s.ready[r]);
+        s.ready[r] = s.ready.back();
+        s.ready.pop_back();
+      } else {
+        ++r;
+      }
+    float b = next < iv.size() ? iv[next].t0 : INFINITY;
+    for (const Span& r : s.ready) b = std::min(b, r.t0);
+    for (const Span& l : s.active) b = std::min(b, l.t1);
+    if (!(b < INFINITY)) return;  // nothing left on the ray
+    if (!s.active.empty() && b > a) {
+      float h = INFINITY;
+      for (const Span& l : s.active) h = std::min(h, ts.width[iv[size_t(l.index)].texel] / steps);
+      h /= dir_len;  // world length to ray parameter
+      const int n = std::max(1, int(std::ceil((b - a) / h)));
+      const float dt = (b - a) / float(n);
+      for (int j = 0; j < n; ++j) {
+        const float t = a + (j + 0.5f) * dt;
+        const Vec3 p = org + t * dir;
+        for (const Span& l : s.active) {
+          const uint32_t k = iv[size_t(l.index)].texel;
+          if (locate(ts.texels[k], p, &s.uvs[size_t(l.index)])) visit(k, s.uvs[size_t(l.index)]);
+        }
+        if (!step_end(t, dt * dir_len)) return;
+      }
+    }
+    a = b;
+    s.active.erase(
+        std::remove_if(s.active.begin(), s.active.end(), [&](const Span& l) { return l.t1 <= a; }),
+        s.active.end());
   }
 }
 
@@ -154,8 +166,8 @@ float TexelIntegrator::cached_visibility(uint32_t texel, int slot, const Vec3& u
 }
 
 double TexelIntegrator::optical_depth(const std::vector<accel::TexelInterval>& iv, const Vec3& org,
-                                      const Vec3& dir, float steps, float footprint,
-                                      Scratch& s) const {
+                                      const Vec3& dir, float steps, float footprint, Scratch& s,
+                                      double max_depth) const {
   const hair::TexelSet& ts = *in_.texels;
   const Vec3 unit = glm::normalize(dir);
   double tau = 0, sigma = 0;
@@ -168,7 +180,7 @@ double TexelIntegrator::optical_depth(const std::vector<accel::TexelInterval>& i
       [&](float, float dl) {
         tau += sigma * dl;
         sigma = 0;
-        return tau < 12.0;  // exp(-12) < 1e-5: nothing more gets through
+        return tau < max_depth;
       });
   return tau;
 }
@@ -178,12 +190,16 @@ float TexelIntegrator::transmittance(const Vec3& org, const Vec3& dir, float tne
   if (in_.head_scene->occluded(org, dir, tnear, tfar)) return 0.0f;
   in_.texel_scene->gather(org, dir, tnear, tfar, &s.intervals);
   if (s.intervals.empty()) return 1.0f;
-  double tau = optical_depth(s.intervals, org, dir, in_.scene->render.texel.steps, footprint, s);
   // Each fibre crossed passes 1 - opacity of the light, as in the strand renderer, so one
-  // unit of fibre optical depth attenuates by -log(1 - opacity).
+  // unit of fibre optical depth attenuates by -log(1 - opacity). Like the strand shadow
+  // rays, stop once less than 1e-3 gets through (the result is then 0).
   const double per_fibre =
       -std::log(std::max(1e-6, 1.0 - double(in_.scene->material.hair.opacity)));
-  return float(std::exp(-per_fibre * tau));
+  if (per_fibre <= 0) return 1.0f;
+  const double max_depth = -std::log(1e-3) / per_fibre;
+  double tau =
+      optical_depth(s.intervals, org, dir, in_.scene->render.texel.steps, footprint, s, max_depth);
+  return tau >= max_depth ? 0.0f : float(std::exp(-per_fibre * tau));
 }
 
 TexelIntegrator::Radiance TexelIntegrator::march(const Vec3& org, const Vec3& dir, float tfar,
@@ -232,7 +248,7 @@ TexelIntegrator::Radiance TexelIntegrator::march(const Vec3& org, const Vec3& di
         }
         sigma = 0;
         emitted = Vec3(0);
-        return T > 1e-4;
+        return T > 1e-3;  // as the strand shadow rays: what is left behind is negligible
       });
   r.transmittance = float(T);
   intervals.swap(s.intervals);

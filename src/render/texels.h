@@ -23,10 +23,6 @@ struct TexelInput {
   const accel::TexelScene* texel_scene;
 };
 
-/// The accel::TexelScene clip callback for a hair::TexelSet.
-bool clip_texel_callback(const void* texel_set, uint32_t texel, const Vec3& org, const Vec3& dir,
-                         float tnear, float tfar, float* t0, float* t1);
-
 class TexelIntegrator {
  public:
   /// Precomputes the light cache: per texel, light_samples^3 points per shadowed light
@@ -35,15 +31,22 @@ class TexelIntegrator {
 
   /// Per-thread working memory.
   struct Scratch {
+    struct Span {
+      int index;     ///< into the gathered box intervals
+      float t0, t1;  ///< the exact stretch inside the texel
+    };
     std::vector<accel::TexelInterval> intervals;
     std::vector<Vec3> uvs;  ///< per interval: the last inverse-map solution (warm start)
-    std::vector<int> active;
+    std::vector<Span> ready, active;
   };
 
-  /// Optical depth (with fibre opacity 1) over the given intervals of one ray, marched
+  /// Optical depth (with fibre opacity 1) over the texels of one ray (box intervals as
+  /// TexelScene::gather returns them, sorted by t0), marched
   /// with `steps` samples per texel width; density mip level from `footprint` (world).
+  /// The march stops once the depth passes `max_depth` (nothing more would get through).
   double optical_depth(const std::vector<accel::TexelInterval>& intervals, const Vec3& org,
-                       const Vec3& dir, float steps, float footprint, Scratch& scratch) const;
+                       const Vec3& dir, float steps, float footprint, Scratch& scratch,
+                       double max_depth = 12) const;
   /// Fraction of light passing from org along dir over (tnear, tfar): 0 if the head
   /// blocks, else exp(-opacity * optical depth of the texels).
   float transmittance(const Vec3& org, const Vec3& dir, float tnear, float tfar, Scratch& scratch,

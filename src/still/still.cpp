@@ -62,7 +62,7 @@ Result render(const scene::Scene& sc, const scene::Model& model, accel::Device& 
       hair::TexelSet texels = hair::make_texel_set(model.styled, model.strands, sc.hair,
                                                    {t.tolerance, t.density_resolution});
       accel::RenderScene head(device, &model.head, nullptr, {});
-      accel::TexelScene scene(device, texels.bounds, render::clip_texel_callback, &texels);
+      accel::TexelScene scene(device, texels.bounds);
       render::TexelIntegrator integrator({&sc, &model.head, &texels, &head, &scene}, progress);
       r.prepare_seconds = elapsed();
       r.image = integrator.render(&rs, progress);

@@ -79,8 +79,7 @@ struct Bench {
   explicit Bench(hair::TexelSet set, float opacity = 0.5f) : ts(std::move(set)) {
     sc.lights.clear();
     sc.material.hair.opacity = opacity;
-    tscene =
-        std::make_unique<accel::TexelScene>(device, ts.bounds, render::clip_texel_callback, &ts);
+    tscene = std::make_unique<accel::TexelScene>(device, ts.bounds);
     integrator = std::make_unique<render::TexelIntegrator>(
         render::TexelInput{&sc, nullptr, &ts, &head, tscene.get()}, false);
   }

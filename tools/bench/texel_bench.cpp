@@ -82,7 +82,7 @@ int main(int argc, char** argv) {
       hair::TexelSet texels =
           hair::make_texel_set(m.styled, m.strands, sc.hair, {ts.tolerance, ts.density_resolution});
       accel::RenderScene head(device, &m.head, nullptr, {});
-      accel::TexelScene tscene(device, texels.bounds, render::clip_texel_callback, &texels);
+      accel::TexelScene tscene(device, texels.bounds);
       render::TexelIntegrator integrator({&sc, &m.head, &texels, &head, &tscene}, false);
       row.texel_prep = seconds_since(t0);
       row.texel_mb = (double(device.memory_bytes() - before) + double(texels.bytes()) +

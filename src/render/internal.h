@@ -7,6 +7,7 @@
 #include <tbb/task_arena.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <vector>
 
@@ -14,6 +15,7 @@
 #include "core/mesh.h"
 #include "core/progress.h"
 #include "core/rng.h"
+#include "render/render.h"
 #include "scene/scene.h"
 
 namespace tressel::render::detail {
@@ -65,6 +67,15 @@ inline void for_each_tile(int width, int height, int threads, Progress* progress
         },
         tbb::simple_partitioner());
   });
+}
+
+/// Fills `stats` (if given) at the end of a render that began at t0.
+inline void finish_stats(RenderStats* stats, std::chrono::steady_clock::time_point t0,
+                         uint64_t camera_rays, uint64_t shadow_rays) {
+  if (!stats) return;
+  stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  stats->camera_rays = camera_rays;
+  stats->shadow_rays = shadow_rays;
 }
 
 /// Direction to the light, its unoccluded irradiance scale, and the shadow ray's extent.

@@ -172,11 +172,7 @@ Image render(const RenderInput& in, RenderStats* stats, bool progress_enabled) {
     shadow_rays += shader.shadow_rays;
   });
   progress.finish();
-  if (stats) {
-    stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    stats->camera_rays = camera_rays;
-    stats->shadow_rays = shadow_rays;
-  }
+  detail::finish_stats(stats, t0, camera_rays, shadow_rays);
   return img;
 }
 

@@ -312,11 +312,7 @@ Image TexelIntegrator::render(RenderStats* stats, bool progress_enabled) const {
     shadow_rays += shadows;
   });
   progress.finish();
-  if (stats) {
-    stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    stats->camera_rays = camera_rays;
-    stats->shadow_rays = shadow_rays;
-  }
+  detail::finish_stats(stats, t0, camera_rays, shadow_rays);
   return img;
 }
 

@@ -93,6 +93,7 @@ sed 's/h.hair/short.hair/' "$work/fromfile.json" >"$work/short.json"
 "$tressel" render --mode raster --width 40 --height 40 --spp 16 -o "$work/ra.exr" >"$work/stats" 2>"$work/progress"; rc=$?
 [ $rc -eq 0 ] && [ -s "$work/ra.exr" ] && grep -q '16 samples = 4x multisampling x 4 jittered passes' "$work/stats" &&
   grep -q 'rasterizing: 100%' "$work/progress"; check "--mode raster renders 16 samples as 4x MSAA x 4 passes" $?
+grep -q 'raster reference draws no shadows' "$work/progress"; check "raster with shadows on says they are not drawn" $?
 "$tressel" render --mode paint -o "$work/p.exr" 2>"$work/err"; rc=$?
 [ $rc -eq 1 ] && grep -q 'must be strands, texels or raster' "$work/err" && [ ! -e "$work/p.exr" ]; check "unknown --mode is rejected" $?
 sed 's/"spp": 1,/"spp": 1, "mode": "texels",/' "$work/fromfile.json" >"$work/fromfile_texels.json"

@@ -71,6 +71,10 @@ int cmd_render(const RenderOptions& o) {
   if (o.no_preview) sc.output.preview = false;
   check_output_path(sc.output.path);
 
+  if (sc.render.mode == scene::RenderMode::raster && sc.render.shadows && !o.quiet)
+    std::fprintf(stderr,
+                 "tressel: note: the raster reference draws no shadows (render.shadows is "
+                 "ignored; compare it with the ray tracer with shadows off)\n");
   accel::Device device(sc.render.threads);
   if (!o.quiet) std::fprintf(stderr, "modeling %s ...\n", sc.source.c_str());
   scene::Model model = scene::build_model(sc, device);

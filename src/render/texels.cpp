@@ -36,7 +36,7 @@ bool locate(const hair::StraightTexel& tx, const Vec3& p, Vec3* uvs) {
 /// reaches its box, so texels behind an opaque layer cost nothing. Between
 /// consecutive ends of the exact stretches the set of texels the ray is inside is
 /// fixed; that stretch is cut into equal steps no longer than the smallest active
-/// texel's width / steps, and at each step's midpoint `visit(texel, uvs)` is called
+/// texel's width / steps, and at each step's midpoint p `visit(texel, uvs, p)` is called
 /// for every texel that holds it, then `step_end(t, dt)`, which returns false to stop.
 template <class Visit, class StepEnd>
 void march_intervals(const hair::TexelSet& ts, const std::vector<accel::TexelInterval>& iv,
@@ -80,7 +80,7 @@ void march_intervals(const hair::TexelSet& ts, const std::vector<accel::TexelInt
         const Vec3 p = org + t * dir;
         for (const Span& l : s.active) {
           const uint32_t k = iv[size_t(l.index)].texel;
-          if (locate(ts.texels[k], p, &s.uvs[size_t(l.index)])) visit(k, s.uvs[size_t(l.index)]);
+          if (locate(ts.texels[k], p, &s.uvs[size_t(l.index)])) visit(k, s.uvs[size_t(l.index)], p);
         }
         if (!step_end(t, dt * dir_len)) return;
       }
@@ -173,7 +173,7 @@ double TexelIntegrator::optical_depth(const std::vector<accel::TexelInterval>& i
   double tau = 0, sigma = 0;
   march_intervals(
       ts, iv, org, dir, steps, s,
-      [&](uint32_t k, const Vec3& uvs) {
+      [&](uint32_t k, const Vec3& uvs, const Vec3&) {
         hair::TexelSample smp = ts.sample(k, uvs, footprint);
         sigma += smp.extinction * sin_between(unit, smp.tangent);
       },
@@ -209,8 +209,6 @@ TexelIntegrator::Radiance TexelIntegrator::march(const Vec3& org, const Vec3& di
   Radiance r;
   in_.texel_scene->gather(org, dir, 0.0f, tfar, &s.intervals);
   if (s.intervals.empty()) return r;
-  std::vector<accel::TexelInterval> intervals;
-  intervals.swap(s.intervals);  // the shadow queries below must not clobber them
   const Vec3 unit = glm::normalize(dir);
   const float dir_len = glm::length(dir);
   double T = 1;
@@ -218,15 +216,14 @@ TexelIntegrator::Radiance TexelIntegrator::march(const Vec3& org, const Vec3& di
   Vec3 emitted(0);
   float t_here = 0;
   march_intervals(
-      ts, intervals, org, dir, steps, s,
-      [&](uint32_t k, const Vec3& uvs) {
+      ts, s.intervals, org, dir, steps, s,
+      [&](uint32_t k, const Vec3& uvs, const Vec3& x) {
         const float footprint = t_here * dir_len * pixel_angle;
         hair::TexelSample smp = ts.sample(k, uvs, footprint);
         float sk = smp.extinction * sin_between(unit, smp.tangent);
         if (!(sk > 0)) return;
         scene::KajiyaKay m = sc.material.hair;
         if (ts.color[smp.volume].x >= 0) m.color = ts.color[smp.volume];
-        Vec3 x = hair::texel_point(ts.texels[k], uvs);
         Vec3 S = sc.render.ambient * m.color;
         for (size_t l = 0; l < sc.lights.size(); ++l) {
           detail::LightSample ls = detail::sample_light(sc.lights[l], x);
@@ -251,7 +248,6 @@ TexelIntegrator::Radiance TexelIntegrator::march(const Vec3& org, const Vec3& di
         return T > 1e-3;  // as the strand shadow rays: what is left behind is negligible
       });
   r.transmittance = float(T);
-  intervals.swap(s.intervals);
   return r;
 }
 

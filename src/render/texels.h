@@ -67,7 +67,6 @@ class TexelIntegrator {
 
   double cache_seconds() const { return cache_seconds_; }
   size_t cache_bytes() const { return cache_.size() * sizeof(float); }
-  const TexelInput& input() const { return in_; }
 
  private:
   float cached_visibility(uint32_t texel, int light, const Vec3& uvs) const;

@@ -8,24 +8,18 @@
 #include <cstdlib>
 #include <vector>
 
+#include "common.h"
 #include "render/render.h"
 #include "scene/model.h"
 
 using namespace tressel;
 
-static double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v[v.size() / 2];
-}
+using bench::median;
 
 int main(int argc, char** argv) {
-  int runs = argc > 1 ? std::atoi(argv[1]) : 3;
-  int size = argc > 2 ? std::atoi(argv[2]) : 1024;
-  int spp = argc > 3 ? std::atoi(argv[3]) : 16;
-  if (runs < 1 || size < 16 || spp < 1) {
-    std::fprintf(stderr, "usage: tressel_bench [runs>=1] [size>=16] [spp>=1] [scene.json]\n");
-    return 2;
-  }
+  bench::Args args{3, 1024, 16};
+  if (!bench::parse_args(argc, argv, "tressel_bench", " [scene.json]", &args)) return 2;
+  const int runs = args.runs, size = args.size, spp = args.spp;
   scene::Scene sc = argc > 4 ? scene::load_scene(argv[4]) : scene::default_scene();
   sc.render.width = sc.render.height = size;
   sc.render.spp = spp;

@@ -10,6 +10,7 @@
 #include <cstdlib>
 #include <vector>
 
+#include "common.h"
 #include "hair/texel.h"
 #include "render/render.h"
 #include "render/texels.h"
@@ -17,12 +18,9 @@
 
 using namespace tressel;
 
-namespace {
+using bench::median;
 
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v[v.size() / 2];
-}
+namespace {
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -38,13 +36,9 @@ struct Row {
 }  // namespace
 
 int main(int argc, char** argv) {
-  int runs = argc > 1 ? std::atoi(argv[1]) : 3;
-  int size = argc > 2 ? std::atoi(argv[2]) : 512;
-  int spp = argc > 3 ? std::atoi(argv[3]) : 4;
-  if (runs < 1 || size < 16 || spp < 1) {
-    std::fprintf(stderr, "usage: tressel_texel_bench [runs>=1] [size>=16] [spp>=1]\n");
-    return 2;
-  }
+  bench::Args args{3, 512, 4};
+  if (!bench::parse_args(argc, argv, "tressel_texel_bench", "", &args)) return 2;
+  const int runs = args.runs, size = args.size, spp = args.spp;
   scene::Scene base = scene::default_scene();
   base.render.width = base.render.height = size;
   base.render.spp = spp;

@@ -78,7 +78,8 @@ target_link_libraries(tressel PRIVATE tressel_still tressel_render tressel_image
 add_executable(tressel_bench tools/bench/bench.cpp)
 target_link_libraries(tressel_bench PRIVATE tressel_render tressel_scene)
 add_executable(tressel_texel_bench tools/bench/texel_bench.cpp)
-target_link_libraries(tressel_texel_bench PRIVATE tressel_render tressel_scene)
+target_link_libraries(tressel_texel_bench PRIVATE tressel_still tressel_image tressel_scene)
+target_compile_definitions(tressel_texel_bench PRIVATE TRESSEL_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 
 if(TRESSEL_BUILD_TESTS)
   enable_testing()

@@ -95,7 +95,7 @@ sed 's/h.hair/short.hair/' "$work/fromfile.json" >"$work/short.json"
   grep -q 'rasterizing: 100%' "$work/progress"; check "--mode raster renders 16 samples as 4x MSAA x 4 passes" $?
 grep -q 'raster reference draws no shadows' "$work/progress"; check "raster with shadows on says they are not drawn" $?
 "$tressel" render --mode paint -o "$work/p.exr" 2>"$work/err"; rc=$?
-[ $rc -eq 1 ] && grep -q 'must be strands, texels or raster' "$work/err" && [ ! -e "$work/p.exr" ]; check "unknown --mode is rejected" $?
+[ $rc -eq 1 ] && grep -q 'must be strands, texels, raster or auto' "$work/err" && [ ! -e "$work/p.exr" ]; check "unknown --mode is rejected" $?
 sed 's/"spp": 1,/"spp": 1, "mode": "texels",/' "$work/fromfile.json" >"$work/fromfile_texels.json"
 "$tressel" render "$work/fromfile_texels.json" -o "$work/ft.exr" 2>"$work/err"; rc=$?
 [ $rc -eq 1 ] && grep -q '/render/mode: "texels" needs curly volumes' "$work/err" && [ ! -e "$work/ft.exr" ]; check "texels of a hair file: clear error, no output" $?

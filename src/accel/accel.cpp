@@ -390,13 +390,16 @@ namespace tressel::accel {
 
 struct TexelScene::Geometry {
   const std::vector<Bounds3>* bounds;
+  const std::vector<std::array<Vec4, 6>>* hulls;
+  float margin;
 };
 
 namespace {
 
 struct GatherContext {
   RTCIntersectContext ctx;  // first member: Embree hands this pointer back
-  std::vector<TexelInterval>* out;
+  std::vector<TexelInterval>* out;  ///< nullptr: report the nearest entry as a hit instead
+  float cone;                       ///< grow each box by cone x its distance (0: a thin ray)
 };
 
 void texel_bounds(const RTCBoundsFunctionArguments* args) {
@@ -405,6 +408,8 @@ void texel_bounds(const RTCBoundsFunctionArguments* args) {
   RTCBounds* o = args->bounds_o;
   o->lower_x = b.lo.x, o->lower_y = b.lo.y, o->lower_z = b.lo.z;
   o->upper_x = b.hi.x, o->upper_y = b.hi.y, o->upper_z = b.hi.z;
+  o->lower_x -= g->margin, o->lower_y -= g->margin, o->lower_z -= g->margin;
+  o->upper_x += g->margin, o->upper_y += g->margin, o->upper_z += g->margin;
 }
 
 void texel_intersect(const RTCIntersectFunctionNArguments* args) {
@@ -416,7 +421,13 @@ void texel_intersect(const RTCIntersectFunctionNArguments* args) {
          RTCRayN_org_z(ray, args->N, 0));
   Vec3 d(RTCRayN_dir_x(ray, args->N, 0), RTCRayN_dir_y(ray, args->N, 0),
          RTCRayN_dir_z(ray, args->N, 0));
-  const Bounds3& b = (*g->bounds)[args->primID];
+  Bounds3 b = (*g->bounds)[args->primID];
+  float grow = 0;
+  if (gc->cone > 0) {
+    const Vec3 half = 0.5f * (b.hi - b.lo);
+    grow = gc->cone * (glm::length(b.lo + half - o) + glm::length(half));
+    b.lo -= Vec3(grow), b.hi += Vec3(grow);
+  }
   float t0 = RTCRayN_tnear(ray, args->N, 0), t1 = RTCRayN_tfar(ray, args->N, 0);
   for (int a = 0; a < 3; ++a) {
     if (d[a] == 0) {
@@ -427,16 +438,45 @@ void texel_intersect(const RTCIntersectFunctionNArguments* args) {
     if (ta > tb) std::swap(ta, tb);
     t0 = std::max(t0, ta), t1 = std::min(t1, tb);
   }
+  if (!(t0 <= t1)) return;
+  if (g->hulls) {
+    // The convex hull: each plane cuts the stretch where the ray crosses it.
+    for (const Vec4& p : (*g->hulls)[args->primID]) {
+      const float dn = p.x * d.x + p.y * d.y + p.z * d.z;
+      const float dist = p.w + grow - (p.x * o.x + p.y * o.y + p.z * o.z);  // >= 0 inside
+      if (dn == 0) {
+        if (dist < 0) return;
+        continue;
+      }
+      const float t = dist / dn;
+      if (dn > 0)
+        t1 = std::min(t1, t);
+      else
+        t0 = std::max(t0, t);
+    }
+    if (!(t0 <= t1)) return;
+  }
+  if (!gc->out) {
+    // The nearest entry: report it as a hit, so traversal shrinks the ray to it.
+    RTCHitN* hit = RTCRayHitN_HitN(args->rayhit, args->N);
+    RTCRayN_tfar(ray, args->N, 0) = t0;
+    RTCHitN_primID(hit, args->N, 0) = args->primID;
+    RTCHitN_geomID(hit, args->N, 0) = args->geomID;
+    RTCHitN_instID(hit, args->N, 0, 0) = args->context->instID[0];
+    return;
+  }
   // Never report a hit: the ray's tfar stays put, so traversal visits every texel.
-  if (t0 <= t1) gc->out->push_back({args->primID, t0, t1});
+  gc->out->push_back({args->primID, t0, t1});
 }
 
 void texel_occluded(const RTCOccludedFunctionNArguments*) {}
 
 }  // namespace
 
-TexelScene::TexelScene(Device& device, const std::vector<Bounds3>& bounds)
-    : device_(device), geometry_(new Geometry{&bounds}) {
+TexelScene::TexelScene(Device& device, const std::vector<Bounds3>& bounds,
+                       const std::vector<std::array<Vec4, 6>>* hulls, float margin)
+    : device_(device),
+      geometry_(new Geometry{&bounds, hulls && !hulls->empty() ? hulls : nullptr, margin}) {
   auto t0 = std::chrono::steady_clock::now();
   RTCDevice dev = static_cast<RTCDevice>(device.handle());
   RTCScene s = rtcNewScene(dev);
@@ -462,12 +502,25 @@ TexelScene::~TexelScene() {
   rtcReleaseScene(static_cast<RTCScene>(scene_));
 }
 
+float TexelScene::first_entry(const Vec3& o, const Vec3& d, float tnear, float tfar,
+                              float cone) const {
+  GatherContext gc;
+  rtcInitIntersectContext(&gc.ctx);
+  gc.out = nullptr;
+  gc.cone = cone;
+  RTCRayHit rh;
+  init_ray(rh, o, d, tnear, tfar);
+  rtcIntersect1(static_cast<RTCScene>(scene_), &gc.ctx, &rh);
+  return rh.hit.geomID == RTC_INVALID_GEOMETRY_ID ? INFINITY : rh.ray.tfar;
+}
+
 void TexelScene::gather(const Vec3& o, const Vec3& d, float tnear, float tfar,
-                        std::vector<TexelInterval>* out) const {
+                        std::vector<TexelInterval>* out, float cone) const {
   out->clear();
   GatherContext gc;
   rtcInitIntersectContext(&gc.ctx);
   gc.out = out;
+  gc.cone = cone;
   RTCRayHit rh;
   init_ray(rh, o, d, tnear, tfar);
   rtcIntersect1(static_cast<RTCScene>(scene_), &gc.ctx, &rh);

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <array>
 #include <memory>
 #include <optional>
 #include <string>
@@ -132,15 +133,28 @@ struct TexelInterval {
 /// layer cost no clip.
 class TexelScene {
  public:
-  TexelScene(Device& device, const std::vector<Bounds3>& bounds);
+  /// `hulls` (optional, one per texel): six planes (n, d) with n . x <= d inside, a
+  /// convex hull tighter than the box; a ray's stretch is clipped to it as well.
+  /// `margin` (world units) grows every box in the BVH, so that a gather with a cone
+  /// (below) whose radius stays under it finds every texel the cone touches.
+  TexelScene(Device& device, const std::vector<Bounds3>& bounds,
+             const std::vector<std::array<Vec4, 6>>* hulls = nullptr, float margin = 0);
   ~TexelScene();
   TexelScene(const TexelScene&) = delete;
   TexelScene& operator=(const TexelScene&) = delete;
 
   /// Replaces *out with the box stretches of the texels crossed over (tnear, tfar),
   /// sorted by t0 (then texel id, so the order never depends on traversal).
+  /// With `cone` > 0 (dir of unit length), every box and hull is grown by cone times
+  /// its greatest distance from org: the stretches of a cone of rays around the ray (the
+  /// samples of one pixel), found in one traversal. The radius must stay within the
+  /// scene's margin.
   void gather(const Vec3& org, const Vec3& dir, float tnear, float tfar,
-              std::vector<TexelInterval>* out) const;
+              std::vector<TexelInterval>* out, float cone = 0) const;
+  /// The ray parameter where it (or the cone) first enters a texel's box (and hull)
+  /// over (tnear, tfar), or infinity: a closest-hit query, cheaper than a gather.
+  float first_entry(const Vec3& org, const Vec3& dir, float tnear, float tfar,
+                    float cone = 0) const;
   double build_seconds() const { return build_seconds_; }
 
   struct Geometry;

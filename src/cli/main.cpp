@@ -64,7 +64,7 @@ int cmd_render(const RenderOptions& o) {
     const auto& names = scene::render_mode_names();
     auto it = std::find(names.begin(), names.end(), o.mode);
     if (it == names.end())
-      throw InputError("--mode " + o.mode + ": must be strands, texels or raster");
+      throw InputError("--mode " + o.mode + ": must be strands, texels, raster or auto");
     sc.render.mode = scene::RenderMode(it - names.begin());
   }
   if (!o.output.empty()) sc.output.path = o.output;
@@ -89,7 +89,7 @@ int cmd_render(const RenderOptions& o) {
   if (!o.quiet) {
     std::printf("wrote %s%s%s\n", sc.output.path.c_str(), png.empty() ? "" : " and ", png.c_str());
     std::printf("  %-15s %d x %d, %d spp, mode %s\n", "image", sc.render.width, sc.render.height,
-                sc.render.spp, scene::render_mode_names()[size_t(sc.render.mode)].c_str());
+                sc.render.spp, scene::render_mode_names()[size_t(r.mode)].c_str());
     std::printf("  %-15s %zu (curly volumes)\n", "hair quads", model.styled.volumes.size());
     std::printf("  %-15s %zu\n", "hairs", model.strands.size());
     std::printf("  %-15s %.3f s (head %.3f, scalp %.3f, style %.3f, hair %.3f)\n", "modeling",

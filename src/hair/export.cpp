@@ -339,53 +339,6 @@ void write_volumes_obj(const std::string& path, const style::Styled& st, int ste
   });
 }
 
-std::vector<StraightTexel> straight_texels(const style::Styled& st, float tolerance) {
-  std::vector<StraightTexel> out;
-  for (size_t v = 0; v < st.volumes.size(); ++v) {
-    const CurlyVolume& vol = st.volumes[v];
-    auto corners_at = [&](float t) {
-      std::array<Vec3, 4> c;
-      for (int e = 0; e < 4; ++e) c[e] = vol.edge[e].eval(t);
-      return c;
-    };
-    std::vector<std::pair<float, float>> stack{{0.0f, 1.0f}};
-    std::vector<std::pair<float, float>> pieces;
-    while (!stack.empty()) {
-      auto [t0, t1] = stack.back();
-      stack.pop_back();
-      auto a = corners_at(t0), b = corners_at(t1);
-      float size = 0.5f *
-                   (glm::length(a[3] - a[0]) + glm::length(a[2] - a[1]) + glm::length(b[3] - b[0]) +
-                    glm::length(b[2] - b[1])) /
-                   2.0f;
-      float dev = 0;
-      for (int e = 0; e < 4; ++e)
-        for (int k = 1; k < 8; ++k) {
-          float s = k / 8.0f;
-          Vec3 straight = glm::mix(a[e], b[e], s), curved = vol.edge[e].eval(t0 + s * (t1 - t0));
-          dev = std::max(dev, glm::length(curved - straight));
-        }
-      if (dev <= tolerance * std::max(size, 1e-6f) || t1 - t0 < 1.0f / 4096) {
-        pieces.push_back({t0, t1});
-      } else {
-        float m = 0.5f * (t0 + t1);
-        stack.push_back({m, t1});
-        stack.push_back({t0, m});
-      }
-    }
-    std::sort(pieces.begin(), pieces.end());
-    for (auto [t0, t1] : pieces) {
-      StraightTexel tx;
-      tx.volume = uint32_t(v);
-      tx.t0 = t0, tx.t1 = t1;
-      auto a = corners_at(t0), b = corners_at(t1);
-      for (int e = 0; e < 4; ++e) tx.corners[e] = a[e], tx.corners[4 + e] = b[e];
-      out.push_back(tx);
-    }
-  }
-  return out;
-}
-
 void write_texels_obj(const std::string& path, const std::vector<StraightTexel>& texels) {
   write_file_atomically(path, false, [&](std::ostream& out) {
     out << "# Tressel straight texels: " << texels.size() << " prisms (8 corners, 6 faces each).\n";

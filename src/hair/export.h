@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "hair/hair.h"
+#include "hair/texel.h"
 #include "style/style.h"
 
 namespace tressel::hair {
@@ -52,17 +53,6 @@ Strands strands_from_polylines(const Polylines& p, bool use_colors);
 void write_strands(const std::string& path, Format format, const Strands& s, int polyline_samples);
 void write_volumes_obj(const std::string& path, const style::Styled& styled, int steps);
 
-/// A straight texel (METHOD §5): the piece [t0, t1] of a curly volume, a prism
-/// whose ends are the bilinear quads at t0 and t1.
-struct StraightTexel {
-  uint32_t volume;
-  float t0, t1;
-  std::array<Vec3, 8> corners;  ///< corners (u,v) = (0,0),(1,0),(0,1),(1,1) at t0, then at t1
-};
-
-/// Cuts every volume along t, adaptively, until each piece's four edges are
-/// straight within `tolerance` times its cross-section size.
-std::vector<StraightTexel> straight_texels(const style::Styled& styled, float tolerance = 0.1f);
 void write_texels_obj(const std::string& path, const std::vector<StraightTexel>& texels);
 
 }  // namespace tressel::hair

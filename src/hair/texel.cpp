@@ -14,46 +14,100 @@ inline Vec3 quad(const Vec3* c, float u, float v) {
 
 /// Ray against one bilinear patch q00 q10 q11 q01 (Reshetov 2019, "Cool patches"),
 /// on the whole line (any sign of t). Appends the line parameters of the hits.
+struct Root {
+  float t;
+  float pu, pv;  ///< the patch's own parameters at the hit
+};
+
 void patch_roots(const Vec3& q00, const Vec3& q10, const Vec3& q11, const Vec3& q01,
-                 const Vec3& org, const Vec3& dir, float* roots, int* count) {
+                 const Vec3& org, const Vec3& dir, Root* roots, int* count) {
   // The line o + t d meets the segment A(u) -> B(u) where (A - o, B - A, d) are coplanar:
-  // f(u) = ((A(u) - o) x d) . (B(u) - A(u)) = a + b u + c u^2.
-  const glm::dvec3 d(dir), p00 = glm::dvec3(q00) - glm::dvec3(org),
-                           p10 = glm::dvec3(q10) - glm::dvec3(org);
-  const glm::dvec3 e10 = glm::dvec3(q10) - glm::dvec3(q00), e00 = glm::dvec3(q01) - glm::dvec3(q00),
-                   e11 = glm::dvec3(q11) - glm::dvec3(q10);
-  const double a = glm::dot(glm::cross(p00, d), e00);
-  const double c = glm::dot(glm::cross(e10, d), e11 - e00);
-  const double b = glm::dot(glm::cross(p10, d), e11) - a - c;
-  double us[2];
+  // f(u) = ((A(u) - o) x d) . (B(u) - A(u)) = a + b u + c u^2. In float: the corners
+  // are taken relative to the origin first, and the texel clip only needs t to a small
+  // fraction of the texel's width (the tests hold it to 1e-3 of it).
+  const Vec3 p00 = q00 - org, p10 = q10 - org;
+  const Vec3 e10 = q10 - q00, e00 = q01 - q00, e11 = q11 - q10;
+  const Vec3 de = e11 - e00;
+  const float a = glm::dot(glm::cross(p00, dir), e00);
+  const float c = glm::dot(glm::cross(e10, dir), de);
+  const float b = glm::dot(glm::cross(p10, dir), e11) - a - c;
+  float us[2];
   int nu = 0;
-  const double scale = std::fabs(a) + std::fabs(b) + std::fabs(c);
+  const float scale = std::fabs(a) + std::fabs(b) + std::fabs(c);
   if (scale == 0) return;  // the line lies in the patch's ruling: grazing, no crossing
-  if (std::fabs(c) <= 1e-12 * scale) {
+  if (std::fabs(c) <= 1e-6f * scale) {
     if (b != 0) us[nu++] = -a / b;
   } else {
-    double disc = b * b - 4 * a * c;
+    float disc = b * b - 4 * a * c;
     if (disc < 0) return;
-    double q = -0.5 * (b + std::copysign(std::sqrt(disc), b));
+    float q = -0.5f * (b + std::copysign(std::sqrt(disc), b));
     us[nu++] = q / c;
     if (q != 0) us[nu++] = a / q;
   }
-  const double eps = 1e-6;
+  const float eps = 1e-5f;
   for (int k = 0; k < nu; ++k) {
-    double u = us[k];
+    const float u = us[k];
     if (u < -eps || u > 1 + eps) continue;
-    glm::dvec3 pa = p00 + u * e10, pb = e00 + u * (e11 - e00);
-    glm::dvec3 n = glm::cross(d, pb);
-    double det = glm::dot(n, n);
+    const Vec3 pa = p00 + u * e10, pb = e00 + u * de;
+    const Vec3 n = glm::cross(dir, pb);
+    const float det = glm::dot(n, n);
     if (det == 0) continue;
-    double t = glm::dot(glm::cross(pa, pb), n) / det;
-    double v = glm::dot(glm::cross(pa, d), n) / det;
+    const float inv = 1.0f / det;
+    const float t = glm::dot(glm::cross(pa, pb), n) * inv;
+    const float v = glm::dot(glm::cross(pa, dir), n) * inv;
     if (v < -eps || v > 1 + eps) continue;
-    roots[(*count)++] = float(t);
+    roots[(*count)++] = {t, std::clamp(u, 0.0f, 1.0f), std::clamp(v, 0.0f, 1.0f)};
   }
 }
 
 }  // namespace
+
+std::vector<StraightTexel> straight_texels(const style::Styled& st, float tolerance) {
+  std::vector<StraightTexel> out;
+  for (size_t v = 0; v < st.volumes.size(); ++v) {
+    const CurlyVolume& vol = st.volumes[v];
+    auto corners_at = [&](float t) {
+      std::array<Vec3, 4> c;
+      for (int e = 0; e < 4; ++e) c[e] = vol.edge[e].eval(t);
+      return c;
+    };
+    std::vector<std::pair<float, float>> stack{{0.0f, 1.0f}};
+    std::vector<std::pair<float, float>> pieces;
+    while (!stack.empty()) {
+      auto [t0, t1] = stack.back();
+      stack.pop_back();
+      auto a = corners_at(t0), b = corners_at(t1);
+      float size = 0.5f *
+                   (glm::length(a[3] - a[0]) + glm::length(a[2] - a[1]) + glm::length(b[3] - b[0]) +
+                    glm::length(b[2] - b[1])) /
+                   2.0f;
+      float dev = 0;
+      for (int e = 0; e < 4; ++e)
+        for (int k = 1; k < 8; ++k) {
+          float s = k / 8.0f;
+          Vec3 straight = glm::mix(a[e], b[e], s), curved = vol.edge[e].eval(t0 + s * (t1 - t0));
+          dev = std::max(dev, glm::length(curved - straight));
+        }
+      if (dev <= tolerance * std::max(size, 1e-6f) || t1 - t0 < 1.0f / 4096) {
+        pieces.push_back({t0, t1});
+      } else {
+        float m = 0.5f * (t0 + t1);
+        stack.push_back({m, t1});
+        stack.push_back({t0, m});
+      }
+    }
+    std::sort(pieces.begin(), pieces.end());
+    for (auto [t0, t1] : pieces) {
+      StraightTexel tx;
+      tx.volume = uint32_t(v);
+      tx.t0 = t0, tx.t1 = t1;
+      auto a = corners_at(t0), b = corners_at(t1);
+      for (int e = 0; e < 4; ++e) tx.corners[e] = a[e], tx.corners[4 + e] = b[e];
+      out.push_back(tx);
+    }
+  }
+  return out;
+}
 
 Vec3 texel_point(const StraightTexel& tx, const Vec3& p) {
   return glm::mix(quad(&tx.corners[0], p.x, p.y), quad(&tx.corners[4], p.x, p.y), p.z);
@@ -107,21 +161,56 @@ bool texel_inverse(const StraightTexel& tx, const Vec3& p, Vec3* uvs) {
 }
 
 bool clip_texel(const StraightTexel& tx, const Vec3& org, const Vec3& dir, float tnear, float tfar,
-                float* t0, float* t1) {
+                TexelClip* out) {
   const auto& c = tx.corners;
-  float roots[16];
+  Root roots[16];
+  int face_end[6];
   int n = 0;
-  patch_roots(c[0], c[1], c[3], c[2], org, dir, roots, &n);  // s = 0
-  patch_roots(c[4], c[5], c[7], c[6], org, dir, roots, &n);  // s = 1
-  patch_roots(c[0], c[2], c[6], c[4], org, dir, roots, &n);  // u = 0
-  patch_roots(c[1], c[3], c[7], c[5], org, dir, roots, &n);  // u = 1
-  patch_roots(c[0], c[1], c[5], c[4], org, dir, roots, &n);  // v = 0
-  patch_roots(c[2], c[3], c[7], c[6], org, dir, roots, &n);  // v = 1
+  // Each face as a patch q00 q10 q11 q01; its (pu, pv) become the texel's (u, v, s).
+  patch_roots(c[0], c[1], c[3], c[2], org, dir, roots, &n);  // s = 0: (pu, pv, 0)
+  face_end[0] = n;
+  patch_roots(c[4], c[5], c[7], c[6], org, dir, roots, &n);  // s = 1: (pu, pv, 1)
+  face_end[1] = n;
+  patch_roots(c[0], c[2], c[6], c[4], org, dir, roots, &n);  // u = 0: (0, pu, pv)
+  face_end[2] = n;
+  patch_roots(c[1], c[3], c[7], c[5], org, dir, roots, &n);  // u = 1: (1, pu, pv)
+  face_end[3] = n;
+  patch_roots(c[0], c[1], c[5], c[4], org, dir, roots, &n);  // v = 0: (pu, 0, pv)
+  face_end[4] = n;
+  patch_roots(c[2], c[3], c[7], c[6], org, dir, roots, &n);  // v = 1: (pu, 1, pv)
+  face_end[5] = n;
   if (n < 2) return false;
-  float lo = *std::min_element(roots, roots + n), hi = *std::max_element(roots, roots + n);
-  lo = std::max(lo, tnear), hi = std::min(hi, tfar);
-  if (!(lo < hi)) return false;
-  *t0 = lo, *t1 = hi;
+  auto uvs_of = [&](int i) {
+    int f = 0;
+    while (i >= face_end[f]) ++f;
+    const Root& r = roots[i];
+    switch (f) {
+      case 0: return Vec3(r.pu, r.pv, 0);
+      case 1: return Vec3(r.pu, r.pv, 1);
+      case 2: return Vec3(0, r.pu, r.pv);
+      case 3: return Vec3(1, r.pu, r.pv);
+      case 4: return Vec3(r.pu, 0, r.pv);
+      default: return Vec3(r.pu, 1, r.pv);
+    }
+  };
+  int lo = 0, hi = 0;
+  for (int i = 1; i < n; ++i) {
+    if (roots[i].t < roots[lo].t) lo = i;
+    if (roots[i].t > roots[hi].t) hi = i;
+  }
+  out->t0 = roots[lo].t, out->t1 = roots[hi].t;
+  out->exact0 = out->t0 >= tnear, out->exact1 = out->t1 <= tfar;
+  out->t0 = std::max(out->t0, tnear), out->t1 = std::min(out->t1, tfar);
+  if (!(out->t0 < out->t1)) return false;
+  out->uvs0 = uvs_of(lo), out->uvs1 = uvs_of(hi);
+  return true;
+}
+
+bool clip_texel(const StraightTexel& tx, const Vec3& org, const Vec3& dir, float tnear, float tfar,
+                float* t0, float* t1) {
+  TexelClip c;
+  if (!clip_texel(tx, org, dir, tnear, tfar, &c)) return false;
+  *t0 = c.t0, *t1 = c.t1;
   return true;
 }
 
@@ -147,6 +236,7 @@ float DensityMap::lookup(float u, float v, float level) const {
 
 size_t TexelSet::bytes() const {
   size_t b = texels.size() * (sizeof(StraightTexel) + sizeof(Bounds3) + sizeof(float)) +
+             hulls.size() * sizeof(hulls[0]) +
              volumes.size() * (sizeof(CurlyVolume) + sizeof(survival[0]) + sizeof(Vec3));
   for (const CurlyVolume& v : volumes)
     for (const BezierChain& e : v.edge) b += e.points.size() * sizeof(Vec3);
@@ -155,30 +245,63 @@ size_t TexelSet::bytes() const {
   return b;
 }
 
-TexelSample TexelSet::sample(uint32_t k, const Vec3& uvs, float footprint) const {
+float TexelSet::extinction_scale(uint32_t k, const Vec3& uvs, Vec3* tangent) const {
   const StraightTexel& tx = texels[k];
   const uint32_t vi = tx.volume;
   const float t = tx.t0 + uvs.z * (tx.t1 - tx.t0);
-  TexelSample out;
-  out.volume = vi;
   Vec3 T = volumes[vi].tangent(uvs.x, uvs.y, t);
   float len = glm::length(T);
   auto J = texel_jacobian(tx, uvs);
-  out.tangent = len > 0 ? T / len : glm::normalize(J[2]);
+  *tangent = len > 0 ? T / len : glm::normalize(J[2]);
   // Hairs per unit area perpendicular to the fibres: the (u,v) density divided by
   // the volume element (Pu x Pv) . T.
-  Vec3 cross_uv = glm::cross(J[0], J[1]);
-  float area = std::fabs(glm::dot(cross_uv, out.tangent));
-  const DensityMap& dm = density[vi];
-  float cell = std::sqrt(glm::length(cross_uv)) / float(std::max(1, dm.size));
-  float level = footprint > cell ? std::log2(footprint / cell) : 0.0f;
-  float n = dm.lookup(uvs.x, uvs.y, level) / std::max(area, 1e-12f);
+  float area = std::fabs(glm::dot(glm::cross(J[0], J[1]), *tangent));
   float st = std::clamp(t, 0.0f, 1.0f) * 16.0f;
   int i = std::min(int(st), 15);
   const auto& S = survival[vi];
   float alive = S[size_t(i)] + (st - i) * (S[size_t(i) + 1] - S[size_t(i)]);
   float r = root_radius + (tip_radius - root_radius) * t;
-  out.extinction = n * 2.0f * r * alive;
+  return 2.0f * r * alive / std::max(area, 1e-12f);
+}
+
+TexelSample TexelSet::sample(uint32_t k, const Vec3& uvs, float footprint) const {
+  const StraightTexel& tx = texels[k];
+  const uint32_t vi = tx.volume;
+  TexelSample out;
+  out.volume = vi;
+  const float scale = extinction_scale(k, uvs, &out.tangent);
+  auto J = texel_jacobian(tx, uvs);
+  const DensityMap& dm = density[vi];
+  float cell = std::sqrt(glm::length(glm::cross(J[0], J[1]))) / float(std::max(1, dm.size));
+  float level = footprint > cell ? std::log2(footprint / cell) : 0.0f;
+  out.extinction = dm.lookup(uvs.x, uvs.y, level) * scale;
+  return out;
+}
+
+std::array<Vec4, 6> texel_hull(const StraightTexel& tx) {
+  const auto& c = tx.corners;
+  static const int faces[6][4] = {{0, 1, 3, 2}, {4, 5, 7, 6}, {0, 2, 6, 4},
+                                  {1, 3, 7, 5}, {0, 1, 5, 4}, {2, 3, 7, 6}};
+  Vec3 centre(0);
+  for (const Vec3& p : c) centre += p / 8.0f;
+  std::array<Vec4, 6> out;
+  for (int f = 0; f < 6; ++f) {
+    const Vec3 &a = c[size_t(faces[f][0])], &b = c[size_t(faces[f][1])],
+               &q = c[size_t(faces[f][2])], &d = c[size_t(faces[f][3])];
+    Vec3 n = glm::cross(q - a, d - b);  // the diagonals' normal
+    const float len = glm::length(n);
+    if (!(len > 0)) {
+      out[size_t(f)] = Vec4(0, 0, 0, 1);  // degenerate face: no cut
+      continue;
+    }
+    n /= len;
+    if (glm::dot(n, 0.25f * (a + b + q + d) - centre) < 0) n = -n;
+    float off = -INFINITY;
+    for (const Vec3& p : c) off = std::max(off, glm::dot(n, p));
+    // A little slack for rounding in the ray's plane test.
+    off += 1e-5f * (std::fabs(off) + 1.0f);
+    out[size_t(f)] = Vec4(n, off);
+  }
   return out;
 }
 
@@ -250,6 +373,8 @@ TexelSet make_texel_set(const style::Styled& styled, const Strands& strands, con
     }
     ts.width[k] = std::max(w, 1e-6f);
   }
+  ts.hulls.resize(ts.texels.size());
+  for (size_t k = 0; k < ts.texels.size(); ++k) ts.hulls[k] = texel_hull(ts.texels[k]);
   return ts;
 }
 

@@ -9,11 +9,22 @@
 #include <cstdint>
 #include <vector>
 
-#include "hair/export.h"
 #include "hair/hair.h"
+#include "style/style.h"
 
 namespace tressel::hair {
 
+/// A straight texel (METHOD §5): the piece [t0, t1] of a curly volume, a prism
+/// whose ends are the bilinear quads at t0 and t1.
+struct StraightTexel {
+  uint32_t volume;
+  float t0, t1;
+  std::array<Vec3, 8> corners;  ///< corners (u,v) = (0,0),(1,0),(0,1),(1,1) at t0, then at t1
+};
+
+/// Cuts every volume along t, adaptively, until each piece's four edges are
+/// straight within `tolerance` times its cross-section size.
+std::vector<StraightTexel> straight_texels(const style::Styled& styled, float tolerance = 0.1f);
 /// The trilinear map of a straight texel: (u, v, s) -> world, with s = 0 at t0 and 1 at t1.
 Vec3 texel_point(const StraightTexel& tx, const Vec3& uvs);
 /// Columns d/du, d/dv, d/ds of the trilinear map at uvs.
@@ -27,6 +38,16 @@ bool texel_inverse(const StraightTexel& tx, const Vec3& p, Vec3* uvs);
 /// misses.
 bool clip_texel(const StraightTexel& tx, const Vec3& org, const Vec3& dir, float tnear, float tfar,
                 float* t0, float* t1);
+/// The clip with the texel coordinates of its ends: where an end lies on a face
+/// (exact0/exact1), uvs0/uvs1 are its (u, v, s) there, from the face's own patch
+/// parameters; an end cut to tnear or tfar has no uvs (exact false).
+struct TexelClip {
+  float t0, t1;
+  Vec3 uvs0, uvs1;
+  bool exact0, exact1;
+};
+bool clip_texel(const StraightTexel& tx, const Vec3& org, const Vec3& dir, float tnear, float tfar,
+                TexelClip* out);
 
 /// Hairs per unit (u, v) area in one curly volume, splatted bilinearly on an M x M
 /// cell-centred grid, with levels prefiltered by 2x2 averaging down to 1 x 1.
@@ -56,6 +77,10 @@ struct TexelSet {
   std::vector<StraightTexel> texels;
   std::vector<Bounds3> bounds;  ///< per texel: the box of its 8 corners (holds the whole texel)
   std::vector<float> width;     ///< per texel: smallest cross-section edge (the march scale)
+  /// per texel: six planes (n, d), n . x <= d inside, one per face, each pushed out to
+  /// hold all eight corners, so their intersection holds the texel (a tighter hull
+  /// than the box for the gather)
+  std::vector<std::array<Vec4, 6>> hulls;
   std::vector<CurlyVolume> volumes;
   std::vector<DensityMap> density;              ///< per volume
   std::vector<std::array<float, 17>> survival;  ///< per volume: fraction of its hairs reaching
@@ -70,7 +95,13 @@ struct TexelSet {
   /// The texel's contents at uvs: density (level chosen for a footprint of `footprint`
   /// world units), tangent. uvs must lie in [0,1]^3.
   TexelSample sample(uint32_t texel, const Vec3& uvs, float footprint) const;
+  /// What multiplies the (u, v) density into the extinction at uvs: 2 r(t) alive(t) /
+  /// |(Pu x Pv) . T|; the unit tangent goes to *tangent.
+  float extinction_scale(uint32_t texel, const Vec3& uvs, Vec3* tangent) const;
 };
+
+/// The six-plane hull of a texel (see TexelSet::hulls).
+std::array<Vec4, 6> texel_hull(const StraightTexel& tx);
 
 /// Discretizes the style into straight texels and gathers, per volume, the density of
 /// the strands that grew in it (their (u, v), radii and ends).

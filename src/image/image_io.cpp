@@ -107,13 +107,19 @@ Image read_image(const std::string& path) {
   return img;
 }
 
-Comparison compare(const Image& a, const Image& b, int channels, float threshold,
-                   float blur_radius) {
+namespace {
+
+void check_comparable(const Image& a, const Image& b, int channels) {
   if (a.width != b.width || a.height != b.height || a.nchannels() < channels ||
       b.nchannels() < channels)
     throw InputError("images differ in size or channels: " + std::to_string(a.width) + "x" +
                      std::to_string(a.height) + " vs " + std::to_string(b.width) + "x" +
                      std::to_string(b.height));
+}
+
+/// Both images' first `channels` as buffers, blurred by a Gaussian of `blur_radius` px.
+std::pair<OIIO::ImageBuf, OIIO::ImageBuf> blurred(const Image& a, const Image& b, int channels,
+                                                  float blur_radius) {
   OIIO::ImageBuf A = to_buf(a, channels), B = to_buf(b, channels);
   if (blur_radius > 0) {
     OIIO::ImageBuf k =
@@ -121,6 +127,39 @@ Comparison compare(const Image& a, const Image& b, int channels, float threshold
     A = OIIO::ImageBufAlgo::convolve(A, k);
     B = OIIO::ImageBufAlgo::convolve(B, k);
   }
+  return {std::move(A), std::move(B)};
+}
+
+}  // namespace
+
+TileComparison compare_tiles(const Image& a, const Image& b, float blur_radius, int tile,
+                             double threshold) {
+  check_comparable(a, b, 3);
+  auto [A, B] = blurred(a, b, 3, blur_radius);
+  TileComparison t;
+  const int tx = a.width / tile, ty = a.height / tile;
+  std::vector<float> pa(size_t(tile) * tile * 3), pb(pa.size());
+  for (int j = 0; j < ty; ++j)
+    for (int i = 0; i < tx; ++i) {
+      OIIO::ROI roi(i * tile, (i + 1) * tile, j * tile, (j + 1) * tile, 0, 1, 0, 3);
+      A.get_pixels(roi, OIIO::TypeDesc::FLOAT, pa.data());
+      B.get_pixels(roi, OIIO::TypeDesc::FLOAT, pb.data());
+      double sum = 0, signed_sum = 0;
+      for (size_t k = 0; k < pa.size(); ++k)
+        sum += std::fabs(double(pa[k]) - pb[k]), signed_sum += double(pa[k]) - pb[k];
+      const double mean = sum / double(pa.size());
+      ++t.tiles;
+      if (mean > threshold) ++t.over;
+      if (mean > t.worst) t.worst = mean, t.worst_signed = signed_sum / double(pa.size()),
+                          t.worst_x = i * tile, t.worst_y = j * tile;
+    }
+  return t;
+}
+
+Comparison compare(const Image& a, const Image& b, int channels, float threshold,
+                   float blur_radius) {
+  check_comparable(a, b, channels);
+  auto [A, B] = blurred(a, b, channels, blur_radius);
   auto r = OIIO::ImageBufAlgo::compare(A, B, threshold, threshold);
   Comparison c;
   c.mean_error = r.meanerror;

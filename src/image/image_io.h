@@ -28,6 +28,17 @@ struct Comparison {
 Comparison compare(const Image& a, const Image& b, int channels, float threshold,
                    float blur_radius = 0);
 
+/// Tile-wise agreement of R G B after a Gaussian blur of `blur_radius` px: per tile of
+/// tile x tile pixels, the mean absolute difference over its pixels and channels.
+struct TileComparison {
+  int tiles = 0, over = 0;  ///< tiles compared, tiles whose mean is over the threshold
+  double worst = 0;         ///< the largest tile mean
+  double worst_signed = 0;  ///< that tile's mean of a - b (negative: a darker)
+  int worst_x = 0, worst_y = 0;
+};
+TileComparison compare_tiles(const Image& a, const Image& b, float blur_radius, int tile,
+                             double threshold);
+
 /// The preview path for an output path: "x.exr" -> "x.png".
 std::string preview_path(const std::string& exr_path);
 

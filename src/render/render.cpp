@@ -11,6 +11,7 @@
 #include "core/progress.h"
 #include "core/rng.h"
 #include "render/internal.h"
+#include "render/texels.h"
 
 namespace tressel::render {
 
@@ -91,6 +92,35 @@ struct Shader {
     return in.accel->transmittance(org, ls.L, 0.0f, ls.tfar, skip_hair);
   }
 
+  /// The hit's curly volume and (u, v, t) in it: the BVH pieces of hair h follow one
+  /// another, curve_splits to a segment; segment s of n spans t in [s/n, (s+1)/n], the
+  /// last one ending at the hair's t_end (uneven tips).
+  float hair_t(const accel::Hit& h, uint32_t hair) const {
+    const hair::Strands& st = *in.strands;
+    const int splits = std::max(1, sc.render.curve_splits);
+    const uint32_t n = (st.offset[hair + 1] - st.offset[hair] - 1) / 3;
+    const uint32_t first = uint32_t(splits) * ((st.offset[hair] - hair) / 3);
+    const uint32_t piece = h.prim - first;
+    const float c = (float(piece) + h.u) / float(splits);  // in segments, [0, n]
+    const uint32_t s = std::min(uint32_t(c), n - 1);
+    const float w = c - float(s), end = st.t_end[hair] * float(n);
+    const float len = s + 1 == n ? end - float(s) : 1.0f;
+    return (float(s) + w * len) / float(n);
+  }
+
+  float hair_visibility(const scene::Light& l, const Vec3& x, const LightSample& ls,
+                        uint32_t hair, const accel::Hit& h) {
+    if (!in.texel_shadows || !sc.render.shadows || !l.shadows) return visibility(l, x, ls, hair);
+    const size_t li = size_t(&l - sc.lights.data());
+    ++shadow_rays;  // the head's shadow is still traced
+    if (head_blocks(x, ls)) return 0.0f;
+    return in.texel_shadows->hair_visibility(li, in.strands->volume[hair], in.strands->uv[hair],
+                                             hair_t(h, hair));
+  }
+  bool head_blocks(const Vec3& x, const LightSample& ls) const {
+    return in.texel_shadows->head_occludes(x, ls.L, 0.0f, ls.tfar);
+  }
+
   Vec3 shade_hair(const accel::Hit& h, const Vec3& org, const Vec3& dir) {
     const accel::CurveSet& cs = *in.curves;
     uint32_t first = cs.segment_first[h.prim];
@@ -108,7 +138,7 @@ struct Shader {
       LightSample ls = sample_light(l, x);
       Vec3 f = kajiya_kay(m, T, ls.L, dir);
       if (f.x + f.y + f.z <= 0) continue;
-      float v = visibility(l, x, ls, hair);
+      float v = hair_visibility(l, x, ls, hair, h);
       L_out += v * ls.intensity * f;
     }
     return L_out;

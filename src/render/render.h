@@ -36,12 +36,19 @@ struct RenderStats {
   uint64_t camera_rays = 0, shadow_rays = 0;
 };
 
+class TexelIntegrator;
+
 /// Everything the integrator reads: scene settings and the traced geometry.
 struct RenderInput {
   const scene::Scene* scene;
   const TriMesh* head;
   const accel::CurveSet* curves;
   const accel::RenderScene* accel;
+  /// render.shadows "texels": hair shadows on strands come from this light cache,
+  /// looked up at each hit's (volume, u, v, t) from `strands` (the strands the curves
+  /// were made from, with curve_splits pieces per segment); the head's shadow is traced.
+  const TexelIntegrator* texel_shadows = nullptr;
+  const hair::Strands* strands = nullptr;
 };
 
 /// Renders channels R G B A Z coverage. A: fraction of samples that hit

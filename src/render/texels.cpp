@@ -2,9 +2,11 @@
 
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <numeric>
 
 #include "core/progress.h"
 #include "render/internal.h"
@@ -13,48 +15,169 @@ namespace tressel::render {
 
 namespace {
 
-/// The point's (u, v, s) in texel `k`, warm-started from *uvs; false if it lies outside.
-bool locate(const hair::StraightTexel& tx, const Vec3& p, Vec3* uvs) {
-  const float slack = 1e-4f;
-  Vec3 x = *uvs;
+/// Corner c of a texel is (u, v, s) = (c & 1, c >> 1 & 1, c >> 2 & 1): the trilinear
+/// blend of eight corner values.
+template <class T>
+inline T trilerp(const std::array<T, 8>& c, const Vec3& p) {
+  const T a = c[0] + p.x * (c[1] - c[0]), b = c[2] + p.x * (c[3] - c[2]);
+  const T d = c[4] + p.x * (c[5] - c[4]), e = c[6] + p.x * (c[7] - c[6]);
+  const T f = a + p.y * (b - a), g = d + p.y * (e - d);
+  return f + p.z * (g - f);
+}
+
+inline float sin_between(const Vec3& unit_dir, const Vec3& T) {
+  float c = glm::dot(unit_dir, T);
+  return std::sqrt(std::max(0.0f, 1.0f - c * c));
+}
+
+/// The inverse map at p, warm-started from `guess`, clamped into the texel. A point
+/// on the ray inside the exact clip is inside the texel, so a failure to converge
+/// (rare, at a degenerate corner) keeps the guess.
+Vec3 locate(const hair::StraightTexel& tx, const Vec3& p, const Vec3& guess) {
+  Vec3 x = guess;
   if (!hair::texel_inverse(tx, p, &x)) {
     x = Vec3(0.5f);
-    if (!hair::texel_inverse(tx, p, &x)) return false;
+    if (!hair::texel_inverse(tx, p, &x)) x = guess;
   }
-  *uvs = x;
-  if (x.x < -slack || x.y < -slack || x.z < -slack || x.x > 1 + slack || x.y > 1 + slack ||
-      x.z > 1 + slack) {
-    *uvs = Vec3(0.5f);  // a poor start for the next step; begin again from the centre
-    return false;
+  return glm::clamp(x, Vec3(0), Vec3(1));
+}
+
+}  // namespace
+
+double shadow_extinction_per_fibre(float opacity) {
+  return std::clamp(double(opacity), 0.0, 1.0);
+}
+
+TexelIntegrator::TexelIntegrator(const TexelInput& in, bool progress_enabled) : in_(in) {
+  const hair::TexelSet& ts = *in.texels;
+  const size_t n = ts.size();
+  baked_.resize(n);
+  for (size_t k = 0; k < n; ++k) {
+    const hair::StraightTexel& tx = ts.texels[k];
+    Baked& b = baked_[k];
+    for (int c = 0; c < 8; ++c) {
+      const Vec3 uvs(float(c & 1), float(c >> 1 & 1), float(c >> 2 & 1));
+      // extinction = density(u, v) * scale: what else TexelSet::sample computes is smooth.
+      b.scale[size_t(c)] = ts.extinction_scale(uint32_t(k), uvs, &b.tangent[size_t(c)]);
+    }
+    auto J = hair::texel_jacobian(tx, Vec3(0.5f));
+    const int m = std::max(1, ts.density[tx.volume].size);
+    b.cell = std::sqrt(glm::length(glm::cross(J[0], J[1]))) / float(m);
   }
-  *uvs = glm::clamp(x, Vec3(0), Vec3(1));
+  by_volume_.resize(n);
+  std::iota(by_volume_.begin(), by_volume_.end(), 0u);
+  std::sort(by_volume_.begin(), by_volume_.end(), [&](uint32_t a, uint32_t b) {
+    const auto &x = ts.texels[a], &y = ts.texels[b];
+    return x.volume != y.volume ? x.volume < y.volume : x.t0 < y.t0;
+  });
+  volume_first_.assign(ts.volumes.size() + 1, 0);
+  for (uint32_t k : by_volume_)
+    if (ts.texels[k].volume < ts.volumes.size()) ++volume_first_[ts.texels[k].volume + 1];
+  for (size_t v = 0; v < ts.volumes.size(); ++v) volume_first_[v + 1] += volume_first_[v];
+  // Gather windows of eight median texel widths: a few texels deep along any ray.
+  if (n) {
+    std::vector<float> w(ts.width.begin(), ts.width.end());
+    std::nth_element(w.begin(), w.begin() + w.size() / 2, w.end());
+    window_ = 8.0f * w[w.size() / 2];
+  }
+  cone_ = camera_cone(*in.scene);
+  build_cache(progress_enabled);
+}
+
+size_t TexelIntegrator::bytes() const {
+  return baked_.size() * sizeof(Baked) + by_volume_.size() * sizeof(uint32_t) +
+         volume_first_.size() * sizeof(uint32_t) + cache_bytes();
+}
+
+float TexelIntegrator::level_for(uint32_t k, float footprint) const {
+  const float cell = baked_[k].cell;
+  return footprint > cell && cell > 0 ? std::log2(footprint / cell) : 0.0f;
+}
+
+float TexelIntegrator::extinction_scale(uint32_t k, const Vec3& uvs, const Vec3& unit_dir,
+                                        Vec3* tangent) const {
+  const Baked& b = baked_[k];
+  Vec3 T = trilerp(b.tangent, uvs);
+  const float len = glm::length(T);
+  Vec3 t = len > 0 ? T / len : b.tangent[0];
+  if (tangent) *tangent = t;
+  return trilerp(b.scale, uvs) * sin_between(unit_dir, t);
+}
+
+template <class Knot>
+bool TexelIntegrator::open_span(const accel::TexelInterval& box, const Vec3& org, const Vec3& dir,
+                                Scratch::Span* span, Knot&& knot) const {
+  const hair::StraightTexel& tx = in_.texels->texels[box.texel];
+  hair::TexelClip c;
+  if (!hair::clip_texel(tx, org, dir, box.t0, box.t1, &c)) return false;
+  span->texel = box.texel;
+  span->t0 = c.t0, span->t1 = c.t1;
+  span->ta = c.t0;
+  span->ua = c.exact0 ? c.uvs0 : locate(tx, org + c.t0 * dir, Vec3(0.5f));
+  // The first knot: the far end if the span is short, else one texel width in.
+  const float width = in_.texels->width[box.texel] / glm::length(dir);
+  if (c.t1 - c.t0 <= 1.5f * width) {
+    span->tb = c.t1;
+    span->ub = c.exact1 ? c.uvs1 : locate(tx, org + c.t1 * dir, span->ua);
+  } else {
+    span->tb = c.t0 + width;
+    span->ub = locate(tx, org + span->tb * dir, span->ua);
+  }
+  knot(box.texel, 0, span->ua, span->ta, &span->fa, &span->Sa);
+  knot(box.texel, 1, span->ub, span->tb, &span->fb, &span->Sb);
+  span->knot = 1;
   return true;
 }
 
-/// Marches a ray through its texels in depth order. `iv` are box stretches sorted
-/// by entry; a texel is clipped exactly (hair::clip_texel) only when the march
-/// reaches its box, so texels behind an opaque layer cost nothing. Between
-/// consecutive ends of the exact stretches the set of texels the ray is inside is
-/// fixed; that stretch is cut into equal steps no longer than the smallest active
-/// texel's width / steps, and at each step's midpoint p `visit(texel, uvs, p)` is called
-/// for every texel that holds it, then `step_end(t, dt)`, which returns false to stop.
-template <class Visit, class StepEnd>
-void march_intervals(const hair::TexelSet& ts, const std::vector<accel::TexelInterval>& iv,
-                     const Vec3& org, const Vec3& dir, float steps, TexelIntegrator::Scratch& s,
-                     Visit&& visit, StepEnd&& step_end) {
-  using Span = TexelIntegrator::Scratch::Span;
-  if (iv.empty()) return;
-  s.uvs.assign(iv.size(), Vec3(0.5f));
+template <class Knot>
+void TexelIntegrator::advance_knot(Scratch::Span& s, const Vec3& org, const Vec3& dir, float t,
+                                   Knot&& knot) const {
+  const hair::StraightTexel& tx = in_.texels->texels[s.texel];
+  const float width = in_.texels->width[s.texel] / glm::length(dir);
+  while (t > s.tb && s.tb < s.t1) {
+    const Vec3 slope = (s.ub - s.ua) / std::max(s.tb - s.ta, 1e-30f);
+    s.ta = s.tb, s.ua = s.ub, s.fa = s.fb, s.Sa = s.Sb;
+    s.tb = s.t1 - s.ta <= 1.5f * width ? s.t1 : s.ta + width;
+    s.ub = locate(tx, org + s.tb * dir, glm::clamp(s.ua + slope * (s.tb - s.ta), Vec3(0), Vec3(1)));
+    knot(s.texel, ++s.knot, s.ub, s.tb, &s.fb, &s.Sb);
+  }
+}
+
+/// Marches a ray through the texels of one window in depth order. `iv` are box (and
+/// hull) stretches sorted by entry; a texel is clipped exactly only when the march
+/// reaches its box, so texels behind an opaque layer cost nothing. The clip gives the
+/// texel coordinates of the span's ends; in between they are interpolated linearly
+/// between knots at most a texel width apart (an exact inverse map at each knot):
+/// a straight texel's map is close to affine. What varies smoothly (the fibre
+/// tangent, the extinction scale and the shading) is evaluated at the knots by
+/// `knot(texel, uvs, t, &f, &S)` and interpolated; the density map, which varies cell
+/// by cell, is read at every step. Between consecutive ends of the exact spans the set
+/// of texels the ray is inside is fixed; that stretch is cut into equal steps no longer
+/// than the smallest active texel's width / steps, and at each step's midpoint
+/// `visit(sigma, S, texel)` is called for every active texel, then `step_end(t, dl)` (dl the
+/// step's world length), which returns false to stop (and so does this). The density
+/// level of a span is chosen at its entry for a footprint footprint0 + footprint_slope *
+/// distance.
+template <class Knot, class Visit, class StepEnd>
+bool TexelIntegrator::march_texels(const std::vector<accel::TexelInterval>& iv, const Vec3& org,
+                                   const Vec3& dir, float steps, float footprint0,
+                                   float footprint_slope, Scratch& s, Knot&& knot, Visit&& visit,
+                                   StepEnd&& step_end) const {
+  using Span = Scratch::Span;
+  if (iv.empty()) return true;
   s.ready.clear();
   s.active.clear();
   const float dir_len = glm::length(dir);
+  const hair::TexelSet& ts = *in_.texels;
   size_t next = 0;  // the first box not yet clipped
   float a = iv[0].t0;
   for (;;) {
     while (next < iv.size() && iv[next].t0 <= a) {
-      float t0, t1;
-      if (hair::clip_texel(ts.texels[iv[next].texel], org, dir, iv[next].t0, iv[next].t1, &t0, &t1))
-        s.ready.push_back({int(next), t0, t1});
+      Span sp;
+      if (open_span(iv[next], org, dir, &sp, knot)) {
+        sp.level = level_for(sp.texel, footprint0 + footprint_slope * sp.t0 * dir_len);
+        s.ready.push_back(sp);
+      }
       ++next;
     }
     for (size_t r = 0; r < s.ready.size();)
@@ -68,21 +191,24 @@ void march_intervals(const hair::TexelSet& ts, const std::vector<accel::TexelInt
     float b = next < iv.size() ? iv[next].t0 : INFINITY;
     for (const Span& r : s.ready) b = std::min(b, r.t0);
     for (const Span& l : s.active) b = std::min(b, l.t1);
-    if (!(b < INFINITY)) return;  // nothing left on the ray
+    if (!(b < INFINITY)) return true;  // nothing left on the ray
     if (!s.active.empty() && b > a) {
       float h = INFINITY;
-      for (const Span& l : s.active) h = std::min(h, ts.width[iv[size_t(l.index)].texel] / steps);
+      for (const Span& l : s.active) h = std::min(h, ts.width[l.texel] / steps);
       h /= dir_len;  // world length to ray parameter
       const int n = std::max(1, int(std::ceil((b - a) / h)));
       const float dt = (b - a) / float(n);
       for (int j = 0; j < n; ++j) {
         const float t = a + (j + 0.5f) * dt;
-        const Vec3 p = org + t * dir;
-        for (const Span& l : s.active) {
-          const uint32_t k = iv[size_t(l.index)].texel;
-          if (locate(ts.texels[k], p, &s.uvs[size_t(l.index)])) visit(k, s.uvs[size_t(l.index)], p);
+        for (Span& l : s.active) {
+          if (t > l.tb) advance_knot(l, org, dir, t, knot);
+          const float w = l.tb > l.ta ? std::clamp((t - l.ta) / (l.tb - l.ta), 0.0f, 1.0f) : 0.5f;
+          const Vec3 uvs = l.ua + w * (l.ub - l.ua);
+          const float f = l.fa + w * (l.fb - l.fa);
+          const float d = ts.density[ts.texels[l.texel].volume].lookup(uvs.x, uvs.y, l.level);
+          visit(d * f, l.Sa + w * (l.Sb - l.Sa), l.texel);
         }
-        if (!step_end(t, dt * dir_len)) return;
+        if (!step_end(t, dt * dir_len)) return false;
       }
     }
     a = b;
@@ -92,25 +218,116 @@ void march_intervals(const hair::TexelSet& ts, const std::vector<accel::TexelInt
   }
 }
 
-inline float sin_between(const Vec3& unit_dir, const Vec3& T) {
-  float c = glm::dot(unit_dir, T);
-  return std::sqrt(std::max(0.0f, 1.0f - c * c));
+bool TexelIntegrator::thin_stretch(uint32_t k, const Vec3& o, const Vec3& d, float tnear,
+                                   float tfar, float* t0, float* t1) const {
+  const hair::TexelSet& ts = *in_.texels;
+  const Bounds3& b = ts.bounds[k];
+  float a0 = tnear, a1 = tfar;
+  for (int a = 0; a < 3; ++a) {
+    if (d[a] == 0) {
+      if (o[a] < b.lo[a] || o[a] > b.hi[a]) return false;
+      continue;
+    }
+    const float inv = 1.0f / d[a];
+    float ta = (b.lo[a] - o[a]) * inv, tb = (b.hi[a] - o[a]) * inv;
+    if (ta > tb) std::swap(ta, tb);
+    a0 = std::max(a0, ta), a1 = std::min(a1, tb);
+  }
+  if (k < ts.hulls.size())
+    for (const Vec4& p : ts.hulls[k]) {
+      const float dn = p.x * d.x + p.y * d.y + p.z * d.z;
+      const float dist = p.w - (p.x * o.x + p.y * o.y + p.z * o.z);
+      if (dn == 0) {
+        if (dist < 0) return false;
+        continue;
+      }
+      const float t = dist / dn;
+      if (dn > 0)
+        a1 = std::min(a1, t);
+      else
+        a0 = std::max(a0, t);
+    }
+  if (!(a0 <= a1)) return false;
+  *t0 = a0, *t1 = a1;
+  return true;
 }
 
-}  // namespace
+template <class Knot, class Visit, class StepEnd>
+void TexelIntegrator::march_pixel(const Vec3& eye, const Vec3& centre, const Vec3& dir, float tfar,
+                                  float steps, float footprint_slope, Scratch& s, Knot&& knot,
+                                  Visit&& visit, StepEnd&& step_end) const {
+  const float window = window_;  // unit directions: t is distance
+  for (size_t i = 0;; ++i) {
+    if (i == s.windows.size()) {
+      // The pixel's next window: from the cone's next entry, one window long.
+      if (s.windows_done) return;
+      const float start = s.windows.empty() ? 0.0f : s.windows.back().w1;
+      const float w0 = in_.camera_scene->first_entry(eye, centre, start, INFINITY, cone_);
+      if (!(w0 < INFINITY)) {
+        s.windows_done = true;
+        return;
+      }
+      in_.camera_scene->gather(eye, centre, w0, w0 + window, &s.intervals, cone_);
+      s.windows.push_back({w0, w0 + window, s.cone_boxes.size(), s.intervals.size()});
+      s.cone_boxes.insert(s.cone_boxes.end(), s.intervals.begin(), s.intervals.end());
+    }
+    const Scratch::Window w = s.windows[i];
+    if (w.w0 >= tfar) return;
+    // This sample's own stretches through the cone's texels, in depth order.
+    s.boxes.clear();
+    for (size_t b = w.first; b < w.first + w.count; ++b) {
+      float t0, t1;
+      const uint32_t k = s.cone_boxes[b].texel;
+      if (thin_stretch(k, eye, dir, w.w0, std::min(w.w1, tfar), &t0, &t1))
+        s.boxes.push_back({k, t0, t1});
+    }
+    std::sort(s.boxes.begin(), s.boxes.end(),
+              [](const accel::TexelInterval& a, const accel::TexelInterval& b) {
+                return a.t0 != b.t0 ? a.t0 < b.t0 : a.texel < b.texel;
+              });
+    if (!march_texels(s.boxes, eye, dir, steps, 0.0f, footprint_slope, s, knot, visit, step_end))
+      return;
+  }
+}
 
-TexelIntegrator::TexelIntegrator(const TexelInput& in, bool progress_enabled) : in_(in) {
-  const scene::Scene& sc = *in.scene;
+/// march_texels over a whole ray: from the first texel entry, the texels are gathered
+/// one window (window_ long) at a time, so a ray that stops early (opaque hair, a
+/// shadow ray past its last useful depth) never collects the texels behind.
+template <class Knot, class Visit, class StepEnd>
+void TexelIntegrator::march_ray(const Vec3& org, const Vec3& dir, float tnear, float tfar,
+                                float steps, float footprint0, float footprint_slope, Scratch& s,
+                                Knot&& knot, Visit&& visit, StepEnd&& step_end) const {
+  const float window = window_ / glm::length(dir);
+  float w0 = tnear;
+  while (w0 < tfar) {
+    w0 = in_.texel_scene->first_entry(org, dir, w0, tfar);
+    if (!(w0 < tfar)) return;
+    const float w1 = std::min(tfar, w0 + window);
+    in_.texel_scene->gather(org, dir, w0, w1, &s.intervals);
+    if (!march_texels(s.intervals, org, dir, steps, footprint0, footprint_slope, s, knot, visit,
+                      step_end))
+      return;
+    w0 = w1;
+  }
+}
+
+void TexelIntegrator::build_cache(bool progress_enabled) {
+  const scene::Scene& sc = *in_.scene;
+  const hair::TexelSet& ts = *in_.texels;
   grid_ = std::max(1, sc.render.texel.light_samples);
   cache_slot_.assign(sc.lights.size(), -1);
   if (sc.render.shadows)
     for (size_t l = 0; l < sc.lights.size(); ++l)
       if (sc.lights[l].shadows) cache_slot_[l] = slots_++;
-  const size_t per_texel = size_t(slots_) * grid_ * grid_ * grid_;
-  const size_t n = in.texels->size();
-  cache_.assign(n * per_texel, 1.0f);
+  const size_t points = size_t(grid_) * grid_ * grid_;
+  const size_t per_texel = size_t(slots_) * points * kCacheValues;
+  const size_t n = ts.size();
+  cache_.assign(n * per_texel, 0.0f);
   if (!slots_ || !n) return;
   auto t0 = std::chrono::steady_clock::now();
+  const double per_fibre = shadow_extinction_per_fibre(sc.material.hair.opacity);
+  // Like the strand shadow rays, stop once less than 1e-3 gets through.
+  const double max_tau = -std::log(1e-3);
   const size_t chunk = 64;
   const size_t chunks = (n + chunk - 1) / chunk;
   Progress progress("light cache", int64_t(chunks), progress_enabled);
@@ -119,18 +336,30 @@ TexelIntegrator::TexelIntegrator(const TexelInput& in, bool progress_enabled) : 
     tbb::parallel_for(size_t(0), chunks, [&](size_t c) {
       Scratch scratch;
       for (size_t k = c * chunk; k < std::min(n, (c + 1) * chunk); ++k) {
-        const hair::StraightTexel& tx = in.texels->texels[k];
-        const float footprint = in.texels->width[k] / float(grid_);
+        const hair::StraightTexel& tx = ts.texels[k];
         float* out = &cache_[k * per_texel];
         for (size_t l = 0; l < sc.lights.size(); ++l) {
           if (cache_slot_[l] < 0) continue;
-          float* slot = out + size_t(cache_slot_[l]) * grid_ * grid_ * grid_;
-          for (int i = 0; i < grid_ * grid_ * grid_; ++i) {
-            Vec3 uvs((i % grid_ + 0.5f) / grid_, ((i / grid_) % grid_ + 0.5f) / grid_,
-                     (i / (grid_ * grid_) + 0.5f) / grid_);
-            Vec3 x = hair::texel_point(tx, uvs);
-            detail::LightSample ls = detail::sample_light(sc.lights[l], x);
-            slot[i] = transmittance(x, ls.L, 0.0f, ls.tfar, scratch, footprint);
+          float* slot = out + size_t(cache_slot_[l]) * points * kCacheValues;
+          for (size_t i = 0; i < points; ++i) {
+            // Points on a grid that includes the faces, so neighbours along a volume
+            // share their face points (same world point, same value: no seams), and
+            // the texel's outer layer, where a camera ray sees most, has its own value.
+            auto coord = [&](size_t j) { return grid_ > 1 ? float(j) / float(grid_ - 1) : 0.5f; };
+            const Vec3 uvs(coord(i % size_t(grid_)), coord(i / size_t(grid_) % size_t(grid_)),
+                           coord(i / (size_t(grid_) * size_t(grid_))));
+            const Vec3 x = hair::texel_point(tx, uvs);
+            const detail::LightSample ls = detail::sample_light(sc.lights[l], x);
+            float tfar = ls.tfar, head = 1.0f;
+            if (auto h = in_.head_scene->intersect(x, ls.L, 0.0f, ls.tfar)) tfar = h->t, head = 0;
+            double tau_all = 0, tau_others = 0;
+            if (per_fibre > 0)
+              ray_optical_depths(x, ls.L, tfar, tx.volume, scratch, max_tau / per_fibre, &tau_all,
+                                 &tau_others);
+            float* p = slot + i * kCacheValues;
+            p[0] = float(std::min(per_fibre * tau_all, max_tau));
+            p[1] = float(std::min(per_fibre * tau_others, max_tau));
+            p[2] = head;
           }
         }
       }
@@ -138,45 +367,154 @@ TexelIntegrator::TexelIntegrator(const TexelInput& in, bool progress_enabled) : 
     });
   });
   progress.finish();
+  build_skin_cache();
   cache_seconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-float TexelIntegrator::cached_visibility(uint32_t texel, int slot, const Vec3& uvs) const {
-  const int g = grid_;
-  const float* c = &cache_[(size_t(texel) * slots_ + size_t(slot)) * g * g * g];
-  // Trilinear on the cell-centred grid, clamped at the texel's faces.
-  float f[3];
-  int i0[3], i1[3];
-  for (int a = 0; a < 3; ++a) {
-    float x = std::clamp(uvs[a] * g - 0.5f, 0.0f, float(g - 1));
-    i0[a] = std::min(int(x), g - 1);
-    i1[a] = std::min(i0[a] + 1, g - 1);
-    f[a] = x - i0[a];
+void TexelIntegrator::ray_optical_depths(const Vec3& org, const Vec3& dir, float tfar,
+                                         uint32_t volume, Scratch& s, double max_depth,
+                                         double* all, double* others) const {
+  const Vec3 unit = glm::normalize(dir);
+  const hair::TexelSet& ts = *in_.texels;
+  double tau = 0, tau_o = 0, sigma = 0, sigma_o = 0;
+  march_ray(
+      org, dir, 0.0f, tfar, in_.scene->render.texel.steps, 0.0f, 0.0f, s,
+      [&](uint32_t k, int, const Vec3& uvs, float, float* f, Vec3*) {
+        *f = extinction_scale(k, uvs, unit);
+      },
+      [&](float sk, const Vec3&, uint32_t k) {
+        sigma += sk;
+        if (ts.texels[k].volume != volume) sigma_o += sk;
+      },
+      [&](float, float dl) {
+        tau += sigma * dl, tau_o += sigma_o * dl;
+        sigma = sigma_o = 0;
+        return tau_o < max_depth;
+      });
+  *all = tau, *others = tau_o;
+}
+
+void TexelIntegrator::build_skin_cache() {
+  // The hair's shadow on the skin, per head vertex and shadowed light: one shadow march
+  // per vertex instead of one per camera sample on the skin. The texels' shadow is soft
+  // at the scale of a curly volume, wider than the head's triangles; the head's own
+  // sharp shadow is still traced per sample.
+  const scene::Scene& sc = *in_.scene;
+  if (!in_.head || !slots_) return;
+  const TriMesh& mesh = *in_.head;
+  const size_t nv = mesh.positions.size();
+  std::vector<Vec3> normals = mesh.normals;
+  if (normals.size() != nv) {
+    TriMesh copy = mesh;
+    copy.compute_normals();
+    normals = copy.normals;
   }
-  auto at = [&](int x, int y, int z) { return c[(z * g + y) * g + x]; };
-  float r = 0;
+  skin_.assign(nv * size_t(slots_), 1.0f);
+  tbb::task_arena arena(sc.render.threads > 0 ? sc.render.threads : tbb::task_arena::automatic);
+  arena.execute([&] {
+    tbb::parallel_for(size_t(0), (nv + 255) / 256, [&](size_t c) {
+      Scratch scratch;
+      for (size_t v = c * 256; v < std::min(nv, (c + 1) * 256); ++v) {
+        const Vec3& p = mesh.positions[v];
+        const Vec3 x = p + normals[v] * (1e-4f * (1.0f + glm::length(p)));
+        for (size_t l = 0; l < sc.lights.size(); ++l) {
+          if (cache_slot_[l] < 0) continue;
+          const detail::LightSample ls = detail::sample_light(sc.lights[l], x);
+          const double per_fibre = shadow_extinction_per_fibre(sc.material.hair.opacity);
+          float T = 1.0f;
+          if (per_fibre > 0) {
+            const double max_depth = -std::log(1e-3) / per_fibre;
+            const double tau = ray_optical_depth(x, ls.L, 0.0f, ls.tfar, 0.0f, scratch, max_depth);
+            T = tau >= max_depth ? 0.0f : float(std::exp(-per_fibre * tau));
+          }
+          skin_[v * size_t(slots_) + size_t(cache_slot_[l])] = T;
+        }
+      }
+    });
+  });
+}
+
+float TexelIntegrator::skin_hair_visibility(int slot, const accel::Hit& h) const {
+  if (skin_.empty() || !in_.head || h.prim >= in_.head->triangles.size()) return 1.0f;
+  const auto& tri = in_.head->triangles[h.prim];
+  const size_t S = size_t(slots_);
+  return (1 - h.u - h.v) * skin_[tri[0] * S + size_t(slot)] + h.u * skin_[tri[1] * S + size_t(slot)] +
+         h.v * skin_[tri[2] * S + size_t(slot)];
+}
+
+Vec3 TexelIntegrator::cache_lookup(uint32_t texel, int slot, const Vec3& uvs) const {
+  const int g = grid_;
+  const float* c = &cache_[((size_t(texel) * slots_ + size_t(slot)) * g * g * g) * kCacheValues];
+  if (g == 1) return Vec3(c[0], c[1], c[2]);
+  // Trilinear on the grid of points i / (g - 1), which includes the faces. Optical depth
+  // is interpolated, not transmittance: through a homogeneous slab it is linear in depth.
+  float f[3];
+  int i0[3];
+  for (int a = 0; a < 3; ++a) {
+    float x = std::clamp(uvs[a], 0.0f, 1.0f) * float(g - 1);
+    i0[a] = std::min(int(x), g - 2);
+    f[a] = x - float(i0[a]);
+  }
+  Vec3 r(0);
   for (int corner = 0; corner < 8; ++corner) {
-    int x = corner & 1 ? i1[0] : i0[0], y = corner & 2 ? i1[1] : i0[1],
-        z = corner & 4 ? i1[2] : i0[2];
+    int x = i0[0] + (corner & 1), y = i0[1] + (corner >> 1 & 1), z = i0[2] + (corner >> 2 & 1);
     float w = (corner & 1 ? f[0] : 1 - f[0]) * (corner & 2 ? f[1] : 1 - f[1]) *
               (corner & 4 ? f[2] : 1 - f[2]);
-    r += w * at(x, y, z);
+    const float* p = c + kCacheValues * size_t((z * g + y) * g + x);
+    r += w * Vec3(p[0], p[1], p[2]);
   }
   return r;
+}
+
+float TexelIntegrator::hair_visibility(size_t light, uint32_t volume, const Vec2& uv,
+                                       float t) const {
+  if (!cached(light) || volume + 1 >= volume_first_.size()) return 1.0f;
+  const hair::TexelSet& ts = *in_.texels;
+  // The volume's texels tile [0, 1] in t in order: find the one holding t.
+  auto first = by_volume_.begin() + volume_first_[volume],
+       last = by_volume_.begin() + volume_first_[volume + 1];
+  if (first == last) return 1.0f;
+  auto it = std::upper_bound(first, last, t,
+                             [&](float x, uint32_t k) { return x < ts.texels[k].t0; });
+  if (it != first) --it;
+  const hair::StraightTexel& tx = ts.texels[*it];
+  const float s = tx.t1 > tx.t0 ? std::clamp((t - tx.t0) / (tx.t1 - tx.t0), 0.0f, 1.0f) : 0.5f;
+  // A strand's shadow ray skips the hair it starts on; the continuum's counterpart skips
+  // the strand's own volume (see docs/TEXELS.md): a combed volume is a sheet a couple of
+  // fibres thick, and the strands a camera sees lie on its outer face.
+  return std::exp(-cache_lookup(*it, cache_slot_[light], Vec3(uv.x, uv.y, s)).y);
 }
 
 double TexelIntegrator::optical_depth(const std::vector<accel::TexelInterval>& iv, const Vec3& org,
                                       const Vec3& dir, float steps, float footprint, Scratch& s,
                                       double max_depth) const {
-  const hair::TexelSet& ts = *in_.texels;
   const Vec3 unit = glm::normalize(dir);
   double tau = 0, sigma = 0;
-  march_intervals(
-      ts, iv, org, dir, steps, s,
-      [&](uint32_t k, const Vec3& uvs, const Vec3&) {
-        hair::TexelSample smp = ts.sample(k, uvs, footprint);
-        sigma += smp.extinction * sin_between(unit, smp.tangent);
+  march_texels(
+      iv, org, dir, steps, footprint, 0.0f, s,
+      [&](uint32_t k, int, const Vec3& uvs, float, float* f, Vec3*) {
+        *f = extinction_scale(k, uvs, unit);
       },
+      [&](float sk, const Vec3&, uint32_t) { sigma += sk; },
+      [&](float, float dl) {
+        tau += sigma * dl;
+        sigma = 0;
+        return tau < max_depth;
+      });
+  return tau;
+}
+
+double TexelIntegrator::ray_optical_depth(const Vec3& org, const Vec3& dir, float tnear,
+                                          float tfar, float footprint, Scratch& s,
+                                          double max_depth) const {
+  const Vec3 unit = glm::normalize(dir);
+  double tau = 0, sigma = 0;
+  march_ray(
+      org, dir, tnear, tfar, in_.scene->render.texel.steps, footprint, 0.0f, s,
+      [&](uint32_t k, int, const Vec3& uvs, float, float* f, Vec3*) {
+        *f = extinction_scale(k, uvs, unit);
+      },
+      [&](float sk, const Vec3&, uint32_t) { sigma += sk; },
       [&](float, float dl) {
         tau += sigma * dl;
         sigma = 0;
@@ -188,55 +526,63 @@ double TexelIntegrator::optical_depth(const std::vector<accel::TexelInterval>& i
 float TexelIntegrator::transmittance(const Vec3& org, const Vec3& dir, float tnear, float tfar,
                                      Scratch& s, float footprint) const {
   if (in_.head_scene->occluded(org, dir, tnear, tfar)) return 0.0f;
-  in_.texel_scene->gather(org, dir, tnear, tfar, &s.intervals);
-  if (s.intervals.empty()) return 1.0f;
-  // Each fibre crossed passes 1 - opacity of the light, as in the strand renderer, so one
-  // unit of fibre optical depth attenuates by -log(1 - opacity). Like the strand shadow
-  // rays, stop once less than 1e-3 gets through (the result is then 0).
-  const double per_fibre =
-      -std::log(std::max(1e-6, 1.0 - double(in_.scene->material.hair.opacity)));
+  // See shadow_extinction_per_fibre. Like the strand shadow rays, stop once less than
+  // 1e-3 gets through (the result is then 0).
+  const double per_fibre = shadow_extinction_per_fibre(in_.scene->material.hair.opacity);
   if (per_fibre <= 0) return 1.0f;
   const double max_depth = -std::log(1e-3) / per_fibre;
-  double tau =
-      optical_depth(s.intervals, org, dir, in_.scene->render.texel.steps, footprint, s, max_depth);
+  double tau = ray_optical_depth(org, dir, tnear, tfar, footprint, s, max_depth);
   return tau >= max_depth ? 0.0f : float(std::exp(-per_fibre * tau));
 }
 
-TexelIntegrator::Radiance TexelIntegrator::march(const Vec3& org, const Vec3& dir, float tfar,
-                                                 float pixel_angle, float steps, Scratch& s) const {
+template <class Marcher>
+TexelIntegrator::Radiance TexelIntegrator::radiance(const Vec3& org, const Vec3& dir,
+                                                    Scratch& s, bool share,
+                                                    Marcher&& marcher) const {
   const hair::TexelSet& ts = *in_.texels;
   const scene::Scene& sc = *in_.scene;
   Radiance r;
-  in_.texel_scene->gather(org, dir, 0.0f, tfar, &s.intervals);
-  if (s.intervals.empty()) return r;
   const Vec3 unit = glm::normalize(dir);
-  const float dir_len = glm::length(dir);
   double T = 1;
   float sigma = 0;
   Vec3 emitted(0);
-  float t_here = 0;
-  march_intervals(
-      ts, s.intervals, org, dir, steps, s,
-      [&](uint32_t k, const Vec3& uvs, const Vec3& x) {
-        const float footprint = t_here * dir_len * pixel_angle;
-        hair::TexelSample smp = ts.sample(k, uvs, footprint);
-        float sk = smp.extinction * sin_between(unit, smp.tangent);
-        if (!(sk > 0)) return;
-        scene::KajiyaKay m = sc.material.hair;
-        if (ts.color[smp.volume].x >= 0) m.color = ts.color[smp.volume];
-        Vec3 S = sc.render.ambient * m.color;
-        for (size_t l = 0; l < sc.lights.size(); ++l) {
-          detail::LightSample ls = detail::sample_light(sc.lights[l], x);
-          Vec3 f = kajiya_kay(m, smp.tangent, ls.L, unit);
-          if (f.x + f.y + f.z <= 0) continue;
-          float v = cache_slot_[l] >= 0 ? cached_visibility(k, cache_slot_[l], uvs) : 1.0f;
-          S += v * ls.intensity * f;
-        }
+  // At each knot: the extinction scale across the ray and the radiance the fibres there
+  // scatter toward it per unit extinction (ambient + Kajiya-Kay for each light, times the
+  // light's cached visibility).
+  auto knot = [&](uint32_t k, int j, const Vec3& uvs, float t, float* f, Vec3* S) {
+    for (const Scratch::SharedKnot& e : s.shared)
+      if (e.texel == k && e.knot == j) {
+        *f = e.f, *S = e.S;
+        return;
+      }
+    Vec3 tangent;
+    *f = extinction_scale(k, uvs, unit, &tangent);
+    scene::KajiyaKay m = sc.material.hair;
+    const uint32_t vi = ts.texels[k].volume;
+    if (ts.color[vi].x >= 0) m.color = ts.color[vi];
+    Vec3 L = sc.render.ambient * m.color;
+    const Vec3 x = org + t * dir;
+    for (size_t l = 0; l < sc.lights.size(); ++l) {
+      const detail::LightSample ls = detail::sample_light(sc.lights[l], x);
+      const Vec3 fr = kajiya_kay(m, tangent, ls.L, unit);
+      if (fr.x + fr.y + fr.z <= 0) continue;
+      float v = 1.0f;
+      if (cache_slot_[l] >= 0) {
+        const Vec3 c = cache_lookup(k, cache_slot_[l], uvs);
+        v = c.z * std::exp(-c.x);
+      }
+      L += v * ls.intensity * fr;
+    }
+    *S = L;
+    if (share) s.shared.push_back({k, j, *f, L});
+  };
+  marcher(
+      knot,
+      [&](float sk, const Vec3& S, uint32_t) {
         sigma += sk;
         emitted += sk * S;
       },
       [&](float t, float dl) {
-        t_here = t;
         if (sigma > 0) {
           double a = 1.0 - std::exp(-double(sigma) * dl);
           r.L += float(T * a) * (emitted / sigma);
@@ -249,6 +595,42 @@ TexelIntegrator::Radiance TexelIntegrator::march(const Vec3& org, const Vec3& di
       });
   r.transmittance = float(T);
   return r;
+}
+
+TexelIntegrator::Radiance TexelIntegrator::march(const Vec3& org, const Vec3& dir, float tfar,
+                                                 float pixel_angle, float steps, Scratch& s,
+                                                 bool share) const {
+  return radiance(org, dir, s, share, [&](auto& knot, auto&& visit, auto&& step_end) {
+    march_ray(org, dir, 0.0f, tfar, steps, 0.0f, pixel_angle, s, knot, visit, step_end);
+  });
+}
+
+TexelIntegrator::Radiance TexelIntegrator::march_sample(const Vec3& eye, const Vec3& centre,
+                                                        const Vec3& dir, float tfar,
+                                                        float pixel_angle, float steps,
+                                                        Scratch& s) const {
+  return radiance(eye, dir, s, true, [&](auto& knot, auto&& visit, auto&& step_end) {
+    march_pixel(eye, centre, dir, tfar, steps, pixel_angle, s, knot, visit, step_end);
+  });
+}
+
+float camera_cone(const scene::Scene& sc) {
+  // Samples lie within filter_radius pixels of the centre in x and y: within sqrt(2)
+  // times that in angle; 1.5 for slack, and the pixel's own half width.
+  const float pixel_angle = 2.0f * std::tan(radians(sc.camera.fov_y) * 0.5f) / float(sc.render.height);
+  return pixel_angle * (1.5f * sc.render.filter_radius + 0.75f);
+}
+
+float camera_margin(const scene::Scene& sc, const hair::TexelSet& ts) {
+  float far = 0;
+  for (const Bounds3& b : ts.bounds)
+    for (int c = 0; c < 8; ++c) {
+      const Vec3 p(c & 1 ? b.hi.x : b.lo.x, c & 2 ? b.hi.y : b.lo.y, c & 4 ? b.hi.z : b.lo.z);
+      far = std::max(far, glm::length(p - sc.camera.position));
+    }
+  // The gather grows a box by cone x (distance to its centre + half its diagonal),
+  // which stays under cone x the farthest corner's distance, and twice that for slack.
+  return 2.0f * camera_cone(sc) * far;
 }
 
 Image TexelIntegrator::render(RenderStats* stats, bool progress_enabled) const {
@@ -269,14 +651,19 @@ Image TexelIntegrator::render(RenderStats* stats, bool progress_enabled) const {
     for (int py = y0; py < y1; ++py)
       for (int px = x0; px < x1; ++px) {
         sampler.generate(sc.seed, px, py, W, samples.data());
+        scratch.new_pixel();
+        const Vec3 centre = cam.direction(px + 0.5f, py + 0.5f);
         Vec3 sum(0);
         float alpha = 0, coverage = 0, zmin = INFINITY;
         for (int k = 0; k < N; ++k) {
           Vec3 dir = cam.direction(samples[k].x, samples[k].y);
           ++rays;
           auto h = in_.head_scene->intersect(cam.eye, dir, 0.0f, INFINITY);
-          Radiance rad =
-              march(cam.eye, dir, h ? h->t : INFINITY, pixel_angle, sc.render.texel.steps, scratch);
+          const float tfar = h ? h->t : INFINITY;
+          Radiance rad = in_.camera_scene ? march_sample(cam.eye, centre, dir, tfar, pixel_angle,
+                                                         sc.render.texel.steps, scratch)
+                                          : march(cam.eye, dir, tfar, pixel_angle,
+                                                  sc.render.texel.steps, scratch, true);
           sum += rad.L;
           coverage += 1 - rad.transmittance;
           float depth = rad.depth > 0 ? rad.depth : h ? h->t : 0.0f;
@@ -288,9 +675,11 @@ Image TexelIntegrator::render(RenderStats* stats, bool progress_enabled) const {
                      detail::shade_skin(
                          *in_.head, sc, *h, cam.eye, dir,
                          [&](const scene::Light& l, const Vec3& x, const detail::LightSample& ls) {
-                           if (!sc.render.shadows || !l.shadows) return 1.0f;
-                           ++shadows;
-                           return transmittance(x, ls.L, 0.0f, ls.tfar, scratch);
+                           const int slot = cache_slot_[size_t(&l - sc.lights.data())];
+                           if (slot < 0) return 1.0f;
+                           ++shadows;  // the head's own shadow; the hair's from the skin cache
+                           if (in_.head_scene->occluded(x, ls.L, 0.0f, ls.tfar)) return 0.0f;
+                           return skin_hair_visibility(slot, *h);
                          });
           } else {
             alpha += 1 - rad.transmittance;

@@ -1,9 +1,12 @@
 // The texel integrator (Kajiya & Kay 1989): camera rays march through the straight
 // texels they cross, composited nearest first, with transparency exp(-sum sigma ds)
 // and brightness sum_s T(s) (1 - exp(-sigma ds)) sum_i I_i Psi V_i; shadows are the
-// transmittance of texel density and the head along the shadow ray.
+// transmittance of texel density and the head along the shadow ray, cached per texel
+// as optical depth (the light cache), which strands can read too (render.shadows
+// "texels").
 #pragma once
 
+#include <array>
 #include <vector>
 
 #include "accel/accel.h"
@@ -21,22 +24,73 @@ struct TexelInput {
   const hair::TexelSet* texels;
   const accel::RenderScene* head_scene;  ///< the head alone (no curves)
   const accel::TexelScene* texel_scene;
+  /// Optional: the same texels with boxes grown by camera_margin(), so that the camera
+  /// samples of one pixel share their gathers (one traversal per pixel, not per sample).
+  const accel::TexelScene* camera_scene = nullptr;
 };
+
+/// The cone around a pixel's centre ray that holds all its camera samples (radians per
+/// unit distance), and the BVH margin a camera TexelScene needs for it: the cone's
+/// radius at the farthest texel corner from the eye.
+float camera_cone(const scene::Scene& scene);
+float camera_margin(const scene::Scene& scene, const hair::TexelSet& texels);
+
+/// Shadow extinction per unit of fibre optical depth (expected fibres crossed). Each
+/// fibre crossed passes 1 - opacity of the light, as in the strand renderer; for a
+/// Poisson number N of crossings with mean mu, E[(1 - a)^N] = exp(-a mu), so the
+/// continuum attenuates by the opacity a per expected crossing. (-log(1 - a), right
+/// for exactly mu crossings, underestimates the expected transmittance by Jensen's
+/// inequality: it made texel shadows too dark.)
+double shadow_extinction_per_fibre(float opacity);
 
 class TexelIntegrator {
  public:
-  /// Precomputes the light cache: per texel, light_samples^3 points per shadowed light
-  /// hold the transmittance toward it (Kajiya-Kay's shadow pass).
+  /// Bakes each texel's fields (tangent and extinction scale at its corners) and
+  /// precomputes the light cache: per texel and shadowed light, the optical depth of
+  /// the hair toward the light and the head's visibility at light_samples^3 points on
+  /// a grid that includes the texel's faces (Kajiya-Kay's shadow pass).
   TexelIntegrator(const TexelInput& in, bool progress);
 
   /// Per-thread working memory.
   struct Scratch {
+    /// A texel the ray is inside over [t0, t1]: (u, v, s) is interpolated linearly
+    /// between knots (ta, ua) and (tb, ub), exact points of the inverse map.
     struct Span {
-      int index;     ///< into the gathered box intervals
-      float t0, t1;  ///< the exact stretch inside the texel
+      uint32_t texel;
+      float t0, t1;
+      float ta, tb;
+      Vec3 ua, ub;
+      float level;   ///< density map level for this span's footprint
+      float fa, fb;  ///< at the knots: extinction per unit (u, v) density along the ray
+      Vec3 Sa, Sb;   ///< at the knots: radiance scattered toward the ray per unit extinction
+      int knot;      ///< the number of knot b along the span (0 is its entry)
     };
+    /// Knot values shared by the samples of one pixel (coarse pixel shading): the
+    /// shading at knot j of texel k is evaluated by the first sample that reaches it.
+    struct SharedKnot {
+      uint32_t texel;
+      int knot;
+      float f;
+      Vec3 S;
+    };
+    std::vector<SharedKnot> shared;
+    /// The gather windows of one pixel's cone, made as its samples need them: window i
+    /// covers [w0, w1] and holds boxes[first, first + count).
+    struct Window {
+      float w0, w1;
+      size_t first, count;
+    };
+    std::vector<Window> windows;
+    std::vector<accel::TexelInterval> boxes, cone_boxes;
+    bool windows_done = false;
+    /// Starts a new pixel: forgets its windows and shared knots.
+    void new_pixel() {
+      shared.clear();
+      windows.clear();
+      cone_boxes.clear();
+      windows_done = false;
+    }
     std::vector<accel::TexelInterval> intervals;
-    std::vector<Vec3> uvs;  ///< per interval: the last inverse-map solution (warm start)
     std::vector<Span> ready, active;
   };
 
@@ -58,24 +112,102 @@ class TexelIntegrator {
     float depth = 0;          ///< ray parameter where the opacity passed 1/2 (0: never)
   };
   /// Marches a camera ray through the texels over (0, tfar). `pixel_angle`: the
-  /// footprint per unit distance, for the density level.
+  /// footprint per unit distance, for the density level. With `share`, the shading at
+  /// each texel knot is taken from scratch.shared where an earlier ray of the same pixel
+  /// evaluated it (clear it per pixel), else evaluated and added there.
   Radiance march(const Vec3& org, const Vec3& dir, float tfar, float pixel_angle, float steps,
-                 Scratch& scratch) const;
+                 Scratch& scratch, bool share = false) const;
+  /// march for a camera sample of the pixel whose centre ray is `centre` (unit), sharing
+  /// the pixel's gathers and knot shading (input.camera_scene must be set; call
+  /// scratch.new_pixel() per pixel).
+  Radiance march_sample(const Vec3& eye, const Vec3& centre, const Vec3& dir, float tfar,
+                        float pixel_angle, float steps, Scratch& scratch) const;
 
   /// The full image: channels as render::render.
   Image render(RenderStats* stats, bool progress) const;
 
+  /// Whether light `light` (index into scene.lights) has cached shadows.
+  bool cached(size_t light) const { return light < cache_slot_.size() && cache_slot_[light] >= 0; }
+  /// The hair's transmittance toward light `light` at the point (u, v, t) of curly
+  /// volume `volume`, read from the light cache in O(1) (no ray through hair); 1 if the
+  /// light is not cached. The head is not included: trace it separately.
+  float hair_visibility(size_t light, uint32_t volume, const Vec2& uv, float t) const;
+
+  /// Whether the head blocks the ray (the head scene alone, no hair).
+  bool head_occludes(const Vec3& org, const Vec3& dir, float tnear, float tfar) const {
+    return in_.head_scene->occluded(org, dir, tnear, tfar);
+  }
+
   double cache_seconds() const { return cache_seconds_; }
-  size_t cache_bytes() const { return cache_.size() * sizeof(float); }
+  size_t cache_bytes() const { return (cache_.size() + skin_.size()) * sizeof(float); }
+  size_t bytes() const;
 
  private:
-  float cached_visibility(uint32_t texel, int light, const Vec3& uvs) const;
+  /// Per texel, what the march reads besides the density map.
+  struct Baked {
+    std::array<Vec3, 8> tangent;  ///< unit fibre direction dT/dt at the corners
+    std::array<float, 8> scale;   ///< 2 r(t) alive(t) / |(Pu x Pv) . T| at the corners
+    float cell;                   ///< world size of a finest density cell (for the level)
+  };
+  /// What multiplies the density map into the extinction across the ray at uvs of texel
+  /// k (the baked scale times sin(ray, fibre)); the unit tangent to *tangent if given.
+  float extinction_scale(uint32_t k, const Vec3& uvs, const Vec3& unit_dir,
+                         Vec3* tangent = nullptr) const;
+  float level_for(uint32_t k, float footprint) const;
+  /// The camera march's shading and compositing over whatever `marcher` walks.
+  template <class Marcher>
+  Radiance radiance(const Vec3& org, const Vec3& dir, Scratch& s, bool share,
+                    Marcher&& marcher) const;
+  template <class Knot, class Visit, class StepEnd>
+  bool march_texels(const std::vector<accel::TexelInterval>& iv, const Vec3& org, const Vec3& dir,
+                    float steps, float footprint0, float footprint_slope, Scratch& s, Knot&& knot,
+                    Visit&& visit, StepEnd&& step_end) const;
+  template <class Knot, class Visit, class StepEnd>
+  void march_ray(const Vec3& org, const Vec3& dir, float tnear, float tfar, float steps,
+                 float footprint0, float footprint_slope, Scratch& s, Knot&& knot, Visit&& visit,
+                 StepEnd&& step_end) const;
+  template <class Knot>
+  bool open_span(const accel::TexelInterval& box, const Vec3& org, const Vec3& dir,
+                 Scratch::Span* span, Knot&& knot) const;
+  template <class Knot>
+  void advance_knot(Scratch::Span& span, const Vec3& org, const Vec3& dir, float t,
+                    Knot&& knot) const;
+  /// march_ray for a camera sample, from the gather windows of its pixel's cone.
+  template <class Knot, class Visit, class StepEnd>
+  void march_pixel(const Vec3& eye, const Vec3& centre, const Vec3& dir, float tfar, float steps,
+                   float footprint_slope, Scratch& s, Knot&& knot, Visit&& visit,
+                   StepEnd&& step_end) const;
+  /// A thin ray's stretch through texel k's box and hull within [tnear, tfar].
+  bool thin_stretch(uint32_t k, const Vec3& org, const Vec3& dir, float tnear, float tfar,
+                    float* t0, float* t1) const;
+  /// Optical depth over a ray, gathering texels window by window from the first entry.
+  double ray_optical_depth(const Vec3& org, const Vec3& dir, float tnear, float tfar,
+                           float footprint, Scratch& s, double max_depth) const;
+  /// Trilinear interpolation in texel k's cache grid for `slot`: (optical depth of all
+  /// hair, of the hair of other volumes, head visibility).
+  Vec3 cache_lookup(uint32_t texel, int slot, const Vec3& uvs) const;
+  /// The optical depth over (0, tfar) through all texels and through those of other
+  /// volumes than `volume`; the march stops once the latter passes max_depth.
+  void ray_optical_depths(const Vec3& org, const Vec3& dir, float tfar, uint32_t volume,
+                          Scratch& s, double max_depth, double* all, double* others) const;
+  static constexpr size_t kCacheValues = 3;
+  void build_cache(bool progress);
+  void build_skin_cache();
+  /// The hair's transmittance toward the light of `slot` at a head hit, interpolated
+  /// from the head's vertices (the skin cache); the head's own shadow is traced apart.
+  float skin_hair_visibility(int slot, const accel::Hit& h) const;
 
   TexelInput in_;
+  std::vector<Baked> baked_;
+  std::vector<uint32_t> by_volume_;     ///< texel ids sorted by (volume, t0)
+  std::vector<uint32_t> volume_first_;  ///< volume v's texels: by_volume_[first[v], first[v+1])
+  float window_ = 0;  ///< world length of one gather window along a ray
+  float cone_ = 0;    ///< camera_cone(scene)
   int grid_ = 0;
   std::vector<int> cache_slot_;  ///< per light: its slot in the cache, or -1 (no shadows)
   int slots_ = 0;
-  std::vector<float> cache_;  ///< [texel][slot][grid^3]
+  std::vector<float> cache_;  ///< [texel][slot][grid^3][3]: cache_lookup's three values
+  std::vector<float> skin_;   ///< [head vertex][slot]: the hair's transmittance there
   double cache_seconds_ = 0;
 };
 

@@ -15,8 +15,13 @@ const std::vector<std::string>& light_type_names() {
   return names;
 }
 
+const std::vector<std::string>& shadow_method_names() {
+  static const std::vector<std::string> names{"fibres", "texels"};
+  return names;
+}
+
 const std::vector<std::string>& render_mode_names() {
-  static const std::vector<std::string> names{"strands", "texels", "raster"};
+  static const std::vector<std::string> names{"strands", "texels", "raster", "auto"};
   return names;
 }
 
@@ -387,7 +392,19 @@ void read_render(ReadContext& ctx, const json* j, RenderSettings& s) {
   r.integer("spp", s.spp, 1, 4096);
   r.integer("threads", s.threads, 0, 1024);
   r.number("filter_radius", s.filter_radius, 0.0f, 4.0f, true);
-  r.boolean("shadows", s.shadows);
+  if (const json* v = r.take("shadows")) {
+    // true / false, or the method: "fibres" (true's) or "texels".
+    if (v->is_boolean()) {
+      s.shadows = v->get<bool>();
+    } else if (v->is_string() && v->get<std::string>() == "fibres") {
+      s.shadows = true, s.shadow_method = ShadowMethod::fibres;
+    } else if (v->is_string() && v->get<std::string>() == "texels") {
+      s.shadows = true, s.shadow_method = ShadowMethod::texels;
+    } else {
+      ctx.problem("/render/shadows",
+                  "must be true, false, \"fibres\" or \"texels\" (got " + v->dump() + ")");
+    }
+  }
   r.vec3("background", s.background, 0.0f, 1e6f);
   r.vec3("ambient", s.ambient, 0.0f, 1e6f);
   r.number("exposure", s.exposure, 0.0f, 1e6f, true);

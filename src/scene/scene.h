@@ -71,8 +71,15 @@ struct Head {
 /// Which renderer draws the hair: the ray tracer on strands (Embree curves), the
 /// ray tracer on straight texels (volumetric, Kajiya-Kay 1989), or the OpenGL
 /// rasterizer on four-sided prisms (the paper's reference path).
-enum class RenderMode { strands, texels, raster };
+/// `auto` picks strands or texels for the whole image from the fibres' size on
+/// screen (still::choose_mode).
+enum class RenderMode { strands, texels, raster, automatic };
 const std::vector<std::string>& render_mode_names();
+
+/// How the strand renderer shadows hair: a shadow ray through every fibre (each
+/// passing 1 - opacity), or the texels' light cache read at the strand's (u, v, t).
+enum class ShadowMethod { fibres, texels };
+const std::vector<std::string>& shadow_method_names();
 
 /// The texel renderer's discretization and march.
 struct TexelSettings {
@@ -89,7 +96,8 @@ struct RenderSettings {
   int spp = 16;                ///< samples per pixel
   int threads = 0;             ///< 0 = all cores
   float filter_radius = 1.0f;  ///< tent filter radius in pixels
-  bool shadows = true;
+  bool shadows = true;  ///< "shadows": false, true (= "fibres") or "texels"
+  ShadowMethod shadow_method = ShadowMethod::fibres;
   Vec3 background{0.06f, 0.065f, 0.075f};
   Vec3 ambient{0.06f, 0.06f, 0.07f};
   float exposure = 1.0f;  ///< PNG preview only; the EXR stays scene-referred

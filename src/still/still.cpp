@@ -2,7 +2,9 @@
 
 #include <chrono>
 #include <cstdarg>
+#include <cmath>
 #include <cstdio>
+#include <memory>
 
 #include "core/error.h"
 #include "hair/texel.h"
@@ -24,6 +26,10 @@ std::string format(const char* fmt, ...) {
   return buf;
 }
 
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
 void ray_stats(Result& r, const render::RenderStats& s) {
   r.render_seconds = s.seconds;
   r.camera_rays = s.camera_rays;
@@ -32,67 +38,156 @@ void ray_stats(Result& r, const render::RenderStats& s) {
 
 }  // namespace
 
+namespace {
+
+/// The straight texels of a model with their BVH, the head alone and the light cache:
+/// what the texel renderer draws with, and where texel-shadowed strands read shadows.
+struct TexelStack {
+  hair::TexelSet texels;
+  accel::RenderScene head;
+  accel::TexelScene scene;
+  std::unique_ptr<accel::TexelScene> camera;  ///< for the texel renderer's camera rays
+  render::TexelIntegrator integrator;
+  TexelStack(const scene::Scene& sc, const scene::Model& model, accel::Device& device,
+             bool progress, bool camera_rays)
+      : texels(hair::make_texel_set(model.styled, model.strands, sc.hair,
+                                    {sc.render.texel.tolerance, sc.render.texel.density_resolution})),
+        head(device, &model.head, nullptr, {}),
+        scene(device, texels.bounds, &texels.hulls),
+        camera(camera_rays ? std::make_unique<accel::TexelScene>(
+                                 device, texels.bounds, &texels.hulls,
+                                 render::camera_margin(sc, texels))
+                           : nullptr),
+        integrator({&sc, &model.head, &texels, &head, &scene, camera.get()}, progress) {}
+
+  void add_stats(const scene::Scene& sc, Result& r) const {
+    const scene::TexelSettings& t = sc.render.texel;
+    const int m = texels.density.empty() ? 0 : texels.density[0].size;
+    r.stats.push_back({"straight texels", format("%zu (tolerance %g), %d x %d density maps",
+                                                 texels.size(), t.tolerance, m, m)});
+    r.stats.push_back({"light cache", format("%.3f s (%d^3 points per texel and shadowed light)",
+                                             integrator.cache_seconds(), t.light_samples)});
+  }
+};
+
+void need_volumes(const scene::Scene& sc, const scene::Model& model, const char* what) {
+  if (model.styled.volumes.empty())
+    throw InputError(sc.source + ": " + what +
+                     " needs curly volumes, and this scene's hair comes from a file (use "
+                     "\"strands\" with fibre shadows, or \"raster\")");
+}
+
+void render_strands(const scene::Scene& sc, const scene::Model& model, accel::Device& device,
+                    bool progress, Result& r, std::chrono::steady_clock::time_point t0) {
+  const bool texel_shadows =
+      sc.render.shadows && sc.render.shadow_method == scene::ShadowMethod::texels;
+  if (texel_shadows) need_volumes(sc, model, "/render/shadows: \"texels\"");
+  accel::CurveSet curves =
+      render::make_curve_set(model.strands, sc.material.hair.opacity, sc.render.curve_splits);
+  accel::RenderScene scene(device, &model.head, &curves, {});
+  std::unique_ptr<TexelStack> stack;
+  if (texel_shadows) stack = std::make_unique<TexelStack>(sc, model, device, progress, false);
+  r.prepare_seconds = seconds_since(t0);
+  render::RenderStats rs;
+  render::RenderInput in{&sc, &model.head, &curves, &scene};
+  if (stack) in.texel_shadows = &stack->integrator, in.strands = &model.strands;
+  r.image = render::render(in, &rs, progress);
+  ray_stats(r, rs);
+  r.stats.push_back({"curve segments", format("%zu (%zu in the BVH)", model.strands.segments(),
+                                              curves.segment_first.size())});
+  r.stats.push_back({"BVH build", format("%.3f s", scene.build_seconds())});
+  r.stats.push_back({"shadows", !sc.render.shadows ? "off"
+                                : texel_shadows    ? "texels (light cache; the head traced)"
+                                                   : "fibres (a ray through every fibre)"});
+  if (stack) stack->add_stats(sc, r);
+}
+
+void render_texels(const scene::Scene& sc, const scene::Model& model, accel::Device& device,
+                   bool progress, Result& r, std::chrono::steady_clock::time_point t0) {
+  need_volumes(sc, model, "/render/mode: \"texels\"");
+  TexelStack stack(sc, model, device, progress, true);
+  r.prepare_seconds = seconds_since(t0);
+  render::RenderStats rs;
+  r.image = stack.integrator.render(&rs, progress);
+  ray_stats(r, rs);
+  stack.add_stats(sc, r);
+  r.stats.push_back({"BVH build", format("%.3f s", stack.head.build_seconds() +
+                                                       stack.scene.build_seconds() +
+                                                       stack.camera->build_seconds())});
+  r.stats.push_back({"march", format("%g steps per texel width", sc.render.texel.steps)});
+}
+
+void render_raster(const scene::Scene& sc, const scene::Model& model, bool progress, Result& r) {
+  raster::RasterStats s;
+  r.image = raster::render({&sc, &model.head, &model.strands}, &s, progress);
+  r.render_seconds = s.draw_seconds;
+  r.prepare_seconds = s.context_seconds + s.tessellate_seconds;
+  r.stats.push_back({"OpenGL", s.renderer + ", " + s.version});
+  r.stats.push_back({"antialiasing", format("%d samples = %dx multisampling x %d jittered passes",
+                                            s.msaa_samples * s.passes, s.msaa_samples, s.passes)});
+  r.stats.push_back(
+      {"prisms", format("%zu rings, %zu triangles with the head", s.hair_rings, s.triangles)});
+  r.stats.push_back({"shadows", "none (the raster reference has no shadow map)"});
+  r.stats.push_back({"GL context", format("%.3f s", s.context_seconds)});
+  r.stats.push_back({"tessellation", format("%.3f s", s.tessellate_seconds)});
+}
+
+}  // namespace
+
+float fibre_pixels(const scene::Scene& sc, const hair::Strands& strands) {
+  const Vec3 eye = sc.camera.position;
+  const Vec3 forward = glm::normalize(sc.camera.look_at - sc.camera.position);
+  const float pixel_angle = 2.0f * std::tan(radians(sc.camera.fov_y) * 0.5f) / float(sc.render.height);
+  // Every hair's midpoint control point, its radius there: the mean diameter on screen.
+  double sum = 0;
+  size_t n = 0;
+  for (size_t h = 0; h < strands.size(); ++h) {
+    const uint32_t mid = (strands.offset[h] + strands.offset[h + 1] - 1) / 2;
+    const float depth = glm::dot(strands.points[mid] - eye, forward);
+    if (!(depth > 0)) continue;
+    sum += 2.0 * strands.radius[mid] / (double(depth) * pixel_angle);
+    ++n;
+  }
+  return n ? float(sum / double(n)) : 0.0f;
+}
+
+ModeChoice choose_mode(const scene::Scene& sc, const scene::Model& model) {
+  ModeChoice c;
+  c.mode = sc.render.mode;
+  if (c.mode != scene::RenderMode::automatic) return c;
+  c.fibre_pixels = fibre_pixels(sc, model.strands);
+  if (model.styled.volumes.empty()) {
+    c.mode = scene::RenderMode::strands;
+    c.reason = "strands: the hair comes from a file (no curly volumes for texels)";
+  } else if (c.fibre_pixels < kTexelFibrePixels) {
+    c.mode = scene::RenderMode::texels;
+    c.reason = format("texels: mean fibre diameter %.3g px < %g px", c.fibre_pixels,
+                      kTexelFibrePixels);
+  } else {
+    c.mode = scene::RenderMode::strands;
+    c.reason = format("strands: mean fibre diameter %.3g px >= %g px", c.fibre_pixels,
+                      kTexelFibrePixels);
+  }
+  return c;
+}
+
 Result render(const scene::Scene& sc, const scene::Model& model, accel::Device& device,
               bool progress) {
   Result r;
   auto t0 = std::chrono::steady_clock::now();
-  auto elapsed = [&] {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  };
-  render::RenderStats rs;
-  switch (sc.render.mode) {
-    case scene::RenderMode::strands: {
-      accel::CurveSet curves =
-          render::make_curve_set(model.strands, sc.material.hair.opacity, sc.render.curve_splits);
-      accel::RenderScene scene(device, &model.head, &curves, {});
-      r.prepare_seconds = elapsed();
-      r.image = render::render({&sc, &model.head, &curves, &scene}, &rs, progress);
-      ray_stats(r, rs);
-      r.stats.push_back({"curve segments", format("%zu (%zu in the BVH)", model.strands.segments(),
-                                                  curves.segment_first.size())});
-      r.stats.push_back({"BVH build", format("%.3f s", scene.build_seconds())});
+  const ModeChoice choice = choose_mode(sc, model);
+  r.mode = choice.mode;
+  if (sc.render.mode == scene::RenderMode::automatic) r.stats.push_back({"auto mode", choice.reason});
+  switch (choice.mode) {
+    case scene::RenderMode::texels:
+      render_texels(sc, model, device, progress, r, t0);
       break;
-    }
-    case scene::RenderMode::texels: {
-      if (model.styled.volumes.empty())
-        throw InputError(sc.source +
-                         ": /render/mode: \"texels\" needs curly volumes, and this scene's hair "
-                         "comes from a file (use \"strands\" or \"raster\")");
-      const scene::TexelSettings& t = sc.render.texel;
-      hair::TexelSet texels = hair::make_texel_set(model.styled, model.strands, sc.hair,
-                                                   {t.tolerance, t.density_resolution});
-      accel::RenderScene head(device, &model.head, nullptr, {});
-      accel::TexelScene scene(device, texels.bounds);
-      render::TexelIntegrator integrator({&sc, &model.head, &texels, &head, &scene}, progress);
-      r.prepare_seconds = elapsed();
-      r.image = integrator.render(&rs, progress);
-      ray_stats(r, rs);
-      const int m = texels.density.empty() ? 0 : texels.density[0].size;
-      r.stats.push_back({"straight texels", format("%zu (tolerance %g), %d x %d density maps",
-                                                   texels.size(), t.tolerance, m, m)});
-      r.stats.push_back(
-          {"BVH build", format("%.3f s", head.build_seconds() + scene.build_seconds())});
-      r.stats.push_back({"light cache", format("%.3f s (%d^3 points per texel and shadowed light)",
-                                               integrator.cache_seconds(), t.light_samples)});
-      r.stats.push_back({"march", format("%g steps per texel width", t.steps)});
+    case scene::RenderMode::raster:
+      render_raster(sc, model, progress, r);
       break;
-    }
-    case scene::RenderMode::raster: {
-      raster::RasterStats s;
-      r.image = raster::render({&sc, &model.head, &model.strands}, &s, progress);
-      r.render_seconds = s.draw_seconds;
-      r.prepare_seconds = s.context_seconds + s.tessellate_seconds;
-      r.stats.push_back({"OpenGL", s.renderer + ", " + s.version});
-      r.stats.push_back(
-          {"antialiasing", format("%d samples = %dx multisampling x %d jittered passes",
-                                  s.msaa_samples * s.passes, s.msaa_samples, s.passes)});
-      r.stats.push_back(
-          {"prisms", format("%zu rings, %zu triangles with the head", s.hair_rings, s.triangles)});
-      r.stats.push_back({"shadows", "none (the raster reference has no shadow map)"});
-      r.stats.push_back({"GL context", format("%.3f s", s.context_seconds)});
-      r.stats.push_back({"tessellation", format("%.3f s", s.tessellate_seconds)});
+    default:
+      render_strands(sc, model, device, progress, r, t0);
       break;
-    }
   }
   r.stats.push_back({"render", format("%.3f s", r.render_seconds)});
   if (r.camera_rays)

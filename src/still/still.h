@@ -16,12 +16,31 @@ namespace tressel::still {
 
 struct Result {
   Image image;
+  scene::RenderMode mode = scene::RenderMode::strands;  ///< the renderer that ran
   double render_seconds = 0;   ///< the renderer alone (no modeling, no BVH or light cache)
   double prepare_seconds = 0;  ///< BVH builds, light cache, tessellation, GL context
   uint64_t camera_rays = 0, shadow_rays = 0;
   /// Labelled figures for the stats block, in print order.
   std::vector<std::pair<std::string, std::string>> stats;
 };
+
+/// render.mode "auto" draws texels where the mean fibre diameter on screen is below
+/// this many pixels: a fibre then covers under a tenth of a pixel, single fibres no
+/// longer show, and the strands converge to what the texels' density draws.
+constexpr float kTexelFibrePixels = 0.1f;
+
+/// The mean diameter of a fibre on screen, in pixels: over every hair, at its middle
+/// control point, 2 r / (depth * pixel angle).
+float fibre_pixels(const scene::Scene& scene, const hair::Strands& strands);
+
+struct ModeChoice {
+  scene::RenderMode mode;  ///< never automatic
+  float fibre_pixels = 0;  ///< measured for "auto" only
+  std::string reason;      ///< for "auto": what was chosen and why
+};
+/// The renderer for the scene: render.mode, or for "auto" strands or texels from
+/// fibre_pixels against kTexelFibrePixels (strands for hair from a file).
+ModeChoice choose_mode(const scene::Scene& scene, const scene::Model& model);
 
 /// Renders `model` (built from `scene`) with the renderer `scene.render.mode` names.
 /// Throws InputError where the mode cannot draw this scene (texels need curly volumes).

@@ -148,7 +148,10 @@ TEST(Texel, HomogeneousTransmittanceIsExpOfSigmaD) {
   // each 0.002 wide, so sigma = 5 per unit length across the fibres.
   const float n = 100, r = 0.001f, sigma = n / (0.2f * 0.2f) * 2 * r;
   Bench b(single_texel(box_corners(Vec3(0.2f, 0.2f, 1.0f)), n, r), 0.5f);
-  const double per_fibre = -std::log(1.0 - 0.5);
+  // The shadow extinction per expected fibre crossing is the opacity: the expected
+  // transmittance of a Poisson number of crossings (render::shadow_extinction_per_fibre).
+  const double per_fibre = 0.5;
+  EXPECT_EQ(render::shadow_extinction_per_fibre(0.5f), per_fibre);
   for (float d : {0.03f, 0.1f, 0.17f}) {
     // Starting inside, across the fibres (x), for a known length d.
     float T = b.integrator->transmittance(Vec3(0.01f, 0.1f, 0.5f), Vec3(1, 0, 0), 0, d,

@@ -328,46 +328,57 @@ void TexelIntegrator::build_cache(bool progress_enabled) {
   const double per_fibre = shadow_extinction_per_fibre(sc.material.hair.opacity);
   // Like the strand shadow rays, stop once less than 1e-3 gets through.
   const double max_tau = -std::log(1e-3);
-  const size_t chunk = 64;
-  const size_t chunks = (n + chunk - 1) / chunk;
-  Progress progress("light cache", int64_t(chunks), progress_enabled);
+  const size_t nvol = volume_first_.size() - 1;
+  Progress progress("light cache", int64_t((nvol + 63) / 64), progress_enabled);
+  auto coord = [&](size_t j) { return grid_ > 1 ? float(j) / float(grid_ - 1) : 0.5f; };
+  const size_t g = size_t(grid_), layer = g * g;
   tbb::task_arena arena(sc.render.threads > 0 ? sc.render.threads : tbb::task_arena::automatic);
   arena.execute([&] {
-    tbb::parallel_for(size_t(0), chunks, [&](size_t c) {
+    tbb::parallel_for(size_t(0), (nvol + 63) / 64, [&](size_t chunk) {
       Scratch scratch;
-      for (size_t k = c * chunk; k < std::min(n, (c + 1) * chunk); ++k) {
-        const hair::StraightTexel& tx = ts.texels[k];
-        float* out = &cache_[k * per_texel];
-        for (size_t l = 0; l < sc.lights.size(); ++l) {
-          if (cache_slot_[l] < 0) continue;
-          float* slot = out + size_t(cache_slot_[l]) * points * kCacheValues;
-          for (size_t i = 0; i < points; ++i) {
-            // Points on a grid that includes the faces, so neighbours along a volume
-            // share their face points (same world point, same value: no seams), and
-            // the texel's outer layer, where a camera ray sees most, has its own value.
-            auto coord = [&](size_t j) { return grid_ > 1 ? float(j) / float(grid_ - 1) : 0.5f; };
-            const Vec3 uvs(coord(i % size_t(grid_)), coord(i / size_t(grid_) % size_t(grid_)),
-                           coord(i / (size_t(grid_) * size_t(grid_))));
-            const Vec3 x = hair::texel_point(tx, uvs);
-            const detail::LightSample ls = detail::sample_light(sc.lights[l], x);
-            float tfar = ls.tfar, head = 1.0f;
-            if (auto h = in_.head_scene->intersect(x, ls.L, 0.0f, ls.tfar)) tfar = h->t, head = 0;
-            double tau_all = 0, tau_others = 0;
-            if (per_fibre > 0)
-              ray_optical_depths(x, ls.L, tfar, tx.volume, scratch, max_tau / per_fibre, &tau_all,
-                                 &tau_others);
-            float* p = slot + i * kCacheValues;
-            p[0] = float(std::min(per_fibre * tau_all, max_tau));
-            p[1] = float(std::min(per_fibre * tau_others, max_tau));
-            p[2] = head;
+      for (size_t v = chunk * 64; v < std::min(nvol, (chunk + 1) * 64); ++v)
+        for (uint32_t j = volume_first_[v]; j < volume_first_[v + 1]; ++j) {
+          const uint32_t k = by_volume_[j];
+          const hair::StraightTexel& tx = ts.texels[k];
+          // A texel that starts where the previous one of its volume ends shares its s = 0
+          // face with that one's s = 1 face: the same world points, so the same values.
+          const bool shares = grid_ > 1 && j > volume_first_[v] &&
+                              ts.texels[by_volume_[j - 1]].t1 == tx.t0;
+          for (size_t l = 0; l < sc.lights.size(); ++l) {
+            if (cache_slot_[l] < 0) continue;
+            float* slot = &cache_[(k * size_t(slots_) + size_t(cache_slot_[l])) * points * kCacheValues];
+            size_t first = 0;
+            if (shares) {
+              const float* prev = &cache_[(by_volume_[j - 1] * size_t(slots_) +
+                                           size_t(cache_slot_[l])) * points * kCacheValues];
+              std::copy(prev + (points - layer) * kCacheValues, prev + points * kCacheValues, slot);
+              first = layer;
+            }
+            for (size_t i = first; i < points; ++i) {
+              // Points on a grid that includes the faces, so neighbours along a volume
+              // share their face points (no seams), and the texel's outer layer, where a
+              // camera ray sees most, has its own value.
+              const Vec3 uvs(coord(i % g), coord(i / g % g), coord(i / layer));
+              const Vec3 x = hair::texel_point(tx, uvs);
+              const detail::LightSample ls = detail::sample_light(sc.lights[l], x);
+              float tfar = ls.tfar, head = 1.0f;
+              if (auto h = in_.head_scene->intersect(x, ls.L, 0.0f, ls.tfar)) tfar = h->t, head = 0;
+              double tau_all = 0, tau_others = 0;
+              if (per_fibre > 0)
+                ray_optical_depths(x, ls.L, tfar, tx.volume, scratch, max_tau / per_fibre,
+                                   &tau_all, &tau_others);
+              float* p = slot + i * kCacheValues;
+              p[0] = float(std::min(per_fibre * tau_all, max_tau));
+              p[1] = float(std::min(per_fibre * tau_others, max_tau));
+              p[2] = head;
+            }
           }
         }
-      }
       progress.advance();
     });
   });
   progress.finish();
-  build_skin_cache();
+  if (in_.skin_cache) build_skin_cache();
   cache_seconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
@@ -585,13 +596,21 @@ TexelIntegrator::Radiance TexelIntegrator::radiance(const Vec3& org, const Vec3&
       [&](float t, float dl) {
         if (sigma > 0) {
           double a = 1.0 - std::exp(-double(sigma) * dl);
-          r.L += float(T * a) * (emitted / sigma);
+          const Vec3 S = emitted / sigma;
+          r.L += float(T * a) * S;
           T *= 1.0 - a;
           if (r.depth == 0 && T < 0.5) r.depth = t;
+          if (T < kOpaque) {
+            // Nearly opaque: what little light is left would meet more of the same hair.
+            // It is given the radiance of the last step rather than marched (the hair
+            // behind a layer this dense is lit and coloured like it), and the ray stops.
+            r.L += float(T) * S;
+            T = 0;
+          }
         }
         sigma = 0;
         emitted = Vec3(0);
-        return T > 1e-3;  // as the strand shadow rays: what is left behind is negligible
+        return T > 0;
       });
   r.transmittance = float(T);
   return r;

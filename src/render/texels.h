@@ -27,6 +27,9 @@ struct TexelInput {
   /// Optional: the same texels with boxes grown by camera_margin(), so that the camera
   /// samples of one pixel share their gathers (one traversal per pixel, not per sample).
   const accel::TexelScene* camera_scene = nullptr;
+  /// Cache the hair's shadow on the skin per head vertex (the texel renderer's skin);
+  /// texel-shadowed strands trace the skin's shadow through fibres and need none.
+  bool skin_cache = true;
 };
 
 /// The cone around a pixel's centre ray that holds all its camera samples (radians per
@@ -191,6 +194,8 @@ class TexelIntegrator {
   void ray_optical_depths(const Vec3& org, const Vec3& dir, float tfar, uint32_t volume,
                           Scratch& s, double max_depth, double* all, double* others) const;
   static constexpr size_t kCacheValues = 3;
+  /// A camera ray stops once less than this much of what lies behind still shows.
+  static constexpr double kOpaque = 0.02;
   void build_cache(bool progress);
   void build_skin_cache();
   /// The hair's transmittance toward the light of `slot` at a head hit, interpolated

@@ -58,7 +58,8 @@ struct TexelStack {
                                  device, texels.bounds, &texels.hulls,
                                  render::camera_margin(sc, texels))
                            : nullptr),
-        integrator({&sc, &model.head, &texels, &head, &scene, camera.get()}, progress) {}
+        integrator({&sc, &model.head, &texels, &head, &scene, camera.get(), camera_rays},
+                   progress) {}
 
   void add_stats(const scene::Scene& sc, Result& r) const {
     const scene::TexelSettings& t = sc.render.texel;

@@ -397,7 +397,7 @@ struct TexelScene::Geometry {
 namespace {
 
 struct GatherContext {
-  RTCIntersectContext ctx;  // first member: Embree hands this pointer back
+  RTCIntersectContext ctx;          // first member: Embree hands this pointer back
   std::vector<TexelInterval>* out;  ///< nullptr: report the nearest entry as a hit instead
   float cone;                       ///< grow each box by cone x its distance (0: a thin ray)
 };

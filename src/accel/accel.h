@@ -2,8 +2,8 @@
 // Embree errors into exceptions, mesh queries for modeling, and the render scene.
 #pragma once
 
-#include <cstdint>
 #include <array>
+#include <cstdint>
 #include <memory>
 #include <optional>
 #include <string>

@@ -185,12 +185,18 @@ bool clip_texel(const StraightTexel& tx, const Vec3& org, const Vec3& dir, float
     while (i >= face_end[f]) ++f;
     const Root& r = roots[i];
     switch (f) {
-      case 0: return Vec3(r.pu, r.pv, 0);
-      case 1: return Vec3(r.pu, r.pv, 1);
-      case 2: return Vec3(0, r.pu, r.pv);
-      case 3: return Vec3(1, r.pu, r.pv);
-      case 4: return Vec3(r.pu, 0, r.pv);
-      default: return Vec3(r.pu, 1, r.pv);
+      case 0:
+        return Vec3(r.pu, r.pv, 0);
+      case 1:
+        return Vec3(r.pu, r.pv, 1);
+      case 2:
+        return Vec3(0, r.pu, r.pv);
+      case 3:
+        return Vec3(1, r.pu, r.pv);
+      case 4:
+        return Vec3(r.pu, 0, r.pv);
+      default:
+        return Vec3(r.pu, 1, r.pv);
     }
   };
   int lo = 0, hi = 0;

@@ -150,8 +150,9 @@ TileComparison compare_tiles(const Image& a, const Image& b, float blur_radius, 
       const double mean = sum / double(pa.size());
       ++t.tiles;
       if (mean > threshold) ++t.over;
-      if (mean > t.worst) t.worst = mean, t.worst_signed = signed_sum / double(pa.size()),
-                          t.worst_x = i * tile, t.worst_y = j * tile;
+      if (mean > t.worst)
+        t.worst = mean, t.worst_signed = signed_sum / double(pa.size()), t.worst_x = i * tile,
+        t.worst_y = j * tile;
     }
   return t;
 }

@@ -108,8 +108,8 @@ struct Shader {
     return (float(s) + w * len) / float(n);
   }
 
-  float hair_visibility(const scene::Light& l, const Vec3& x, const LightSample& ls,
-                        uint32_t hair, const accel::Hit& h) {
+  float hair_visibility(const scene::Light& l, const Vec3& x, const LightSample& ls, uint32_t hair,
+                        const accel::Hit& h) {
     if (!in.texel_shadows || !sc.render.shadows || !l.shadows) return visibility(l, x, ls, hair);
     const size_t li = size_t(&l - sc.lights.data());
     ++shadow_rays;  // the head's shadow is still traced

@@ -342,15 +342,17 @@ void TexelIntegrator::build_cache(bool progress_enabled) {
           const hair::StraightTexel& tx = ts.texels[k];
           // A texel that starts where the previous one of its volume ends shares its s = 0
           // face with that one's s = 1 face: the same world points, so the same values.
-          const bool shares = grid_ > 1 && j > volume_first_[v] &&
-                              ts.texels[by_volume_[j - 1]].t1 == tx.t0;
+          const bool shares =
+              grid_ > 1 && j > volume_first_[v] && ts.texels[by_volume_[j - 1]].t1 == tx.t0;
           for (size_t l = 0; l < sc.lights.size(); ++l) {
             if (cache_slot_[l] < 0) continue;
-            float* slot = &cache_[(k * size_t(slots_) + size_t(cache_slot_[l])) * points * kCacheValues];
+            float* slot =
+                &cache_[(k * size_t(slots_) + size_t(cache_slot_[l])) * points * kCacheValues];
             size_t first = 0;
             if (shares) {
-              const float* prev = &cache_[(by_volume_[j - 1] * size_t(slots_) +
-                                           size_t(cache_slot_[l])) * points * kCacheValues];
+              const float* prev =
+                  &cache_[(by_volume_[j - 1] * size_t(slots_) + size_t(cache_slot_[l])) * points *
+                          kCacheValues];
               std::copy(prev + (points - layer) * kCacheValues, prev + points * kCacheValues, slot);
               first = layer;
             }
@@ -365,8 +367,8 @@ void TexelIntegrator::build_cache(bool progress_enabled) {
               if (auto h = in_.head_scene->intersect(x, ls.L, 0.0f, ls.tfar)) tfar = h->t, head = 0;
               double tau_all = 0, tau_others = 0;
               if (per_fibre > 0)
-                ray_optical_depths(x, ls.L, tfar, tx.volume, scratch, max_tau / per_fibre,
-                                   &tau_all, &tau_others);
+                ray_optical_depths(x, ls.L, tfar, tx.volume, scratch, max_tau / per_fibre, &tau_all,
+                                   &tau_others);
               float* p = slot + i * kCacheValues;
               p[0] = float(std::min(per_fibre * tau_all, max_tau));
               p[1] = float(std::min(per_fibre * tau_others, max_tau));
@@ -383,8 +385,8 @@ void TexelIntegrator::build_cache(bool progress_enabled) {
 }
 
 void TexelIntegrator::ray_optical_depths(const Vec3& org, const Vec3& dir, float tfar,
-                                         uint32_t volume, Scratch& s, double max_depth,
-                                         double* all, double* others) const {
+                                         uint32_t volume, Scratch& s, double max_depth, double* all,
+                                         double* others) const {
   const Vec3 unit = glm::normalize(dir);
   const hair::TexelSet& ts = *in_.texels;
   double tau = 0, tau_o = 0, sigma = 0, sigma_o = 0;
@@ -449,8 +451,8 @@ float TexelIntegrator::skin_hair_visibility(int slot, const accel::Hit& h) const
   if (skin_.empty() || !in_.head || h.prim >= in_.head->triangles.size()) return 1.0f;
   const auto& tri = in_.head->triangles[h.prim];
   const size_t S = size_t(slots_);
-  return (1 - h.u - h.v) * skin_[tri[0] * S + size_t(slot)] + h.u * skin_[tri[1] * S + size_t(slot)] +
-         h.v * skin_[tri[2] * S + size_t(slot)];
+  return (1 - h.u - h.v) * skin_[tri[0] * S + size_t(slot)] +
+         h.u * skin_[tri[1] * S + size_t(slot)] + h.v * skin_[tri[2] * S + size_t(slot)];
 }
 
 Vec3 TexelIntegrator::cache_lookup(uint32_t texel, int slot, const Vec3& uvs) const {
@@ -485,8 +487,8 @@ float TexelIntegrator::hair_visibility(size_t light, uint32_t volume, const Vec2
   auto first = by_volume_.begin() + volume_first_[volume],
        last = by_volume_.begin() + volume_first_[volume + 1];
   if (first == last) return 1.0f;
-  auto it = std::upper_bound(first, last, t,
-                             [&](float x, uint32_t k) { return x < ts.texels[k].t0; });
+  auto it =
+      std::upper_bound(first, last, t, [&](float x, uint32_t k) { return x < ts.texels[k].t0; });
   if (it != first) --it;
   const hair::StraightTexel& tx = ts.texels[*it];
   const float s = tx.t1 > tx.t0 ? std::clamp((t - tx.t0) / (tx.t1 - tx.t0), 0.0f, 1.0f) : 0.5f;
@@ -515,9 +517,8 @@ double TexelIntegrator::optical_depth(const std::vector<accel::TexelInterval>& i
   return tau;
 }
 
-double TexelIntegrator::ray_optical_depth(const Vec3& org, const Vec3& dir, float tnear,
-                                          float tfar, float footprint, Scratch& s,
-                                          double max_depth) const {
+double TexelIntegrator::ray_optical_depth(const Vec3& org, const Vec3& dir, float tnear, float tfar,
+                                          float footprint, Scratch& s, double max_depth) const {
   const Vec3 unit = glm::normalize(dir);
   double tau = 0, sigma = 0;
   march_ray(
@@ -547,9 +548,8 @@ float TexelIntegrator::transmittance(const Vec3& org, const Vec3& dir, float tne
 }
 
 template <class Marcher>
-TexelIntegrator::Radiance TexelIntegrator::radiance(const Vec3& org, const Vec3& dir,
-                                                    Scratch& s, bool share,
-                                                    Marcher&& marcher) const {
+TexelIntegrator::Radiance TexelIntegrator::radiance(const Vec3& org, const Vec3& dir, Scratch& s,
+                                                    bool share, Marcher&& marcher) const {
   const hair::TexelSet& ts = *in_.texels;
   const scene::Scene& sc = *in_.scene;
   Radiance r;
@@ -636,7 +636,8 @@ TexelIntegrator::Radiance TexelIntegrator::march_sample(const Vec3& eye, const V
 float camera_cone(const scene::Scene& sc) {
   // Samples lie within filter_radius pixels of the centre in x and y: within sqrt(2)
   // times that in angle; 1.5 for slack, and the pixel's own half width.
-  const float pixel_angle = 2.0f * std::tan(radians(sc.camera.fov_y) * 0.5f) / float(sc.render.height);
+  const float pixel_angle =
+      2.0f * std::tan(radians(sc.camera.fov_y) * 0.5f) / float(sc.render.height);
   return pixel_angle * (1.5f * sc.render.filter_radius + 0.75f);
 }
 

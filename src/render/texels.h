@@ -191,8 +191,8 @@ class TexelIntegrator {
   Vec3 cache_lookup(uint32_t texel, int slot, const Vec3& uvs) const;
   /// The optical depth over (0, tfar) through all texels and through those of other
   /// volumes than `volume`; the march stops once the latter passes max_depth.
-  void ray_optical_depths(const Vec3& org, const Vec3& dir, float tfar, uint32_t volume,
-                          Scratch& s, double max_depth, double* all, double* others) const;
+  void ray_optical_depths(const Vec3& org, const Vec3& dir, float tfar, uint32_t volume, Scratch& s,
+                          double max_depth, double* all, double* others) const;
   static constexpr size_t kCacheValues = 3;
   /// A camera ray stops once less than this much of what lies behind still shows.
   static constexpr double kOpaque = 0.02;
@@ -206,8 +206,8 @@ class TexelIntegrator {
   std::vector<Baked> baked_;
   std::vector<uint32_t> by_volume_;     ///< texel ids sorted by (volume, t0)
   std::vector<uint32_t> volume_first_;  ///< volume v's texels: by_volume_[first[v], first[v+1])
-  float window_ = 0;  ///< world length of one gather window along a ray
-  float cone_ = 0;    ///< camera_cone(scene)
+  float window_ = 0;                    ///< world length of one gather window along a ray
+  float cone_ = 0;                      ///< camera_cone(scene)
   int grid_ = 0;
   std::vector<int> cache_slot_;  ///< per light: its slot in the cache, or -1 (no shadows)
   int slots_ = 0;

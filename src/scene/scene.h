@@ -96,7 +96,7 @@ struct RenderSettings {
   int spp = 16;                ///< samples per pixel
   int threads = 0;             ///< 0 = all cores
   float filter_radius = 1.0f;  ///< tent filter radius in pixels
-  bool shadows = true;  ///< "shadows": false, true (= "fibres") or "texels"
+  bool shadows = true;         ///< "shadows": false, true (= "fibres") or "texels"
   ShadowMethod shadow_method = ShadowMethod::fibres;
   Vec3 background{0.06f, 0.065f, 0.075f};
   Vec3 ambient{0.06f, 0.06f, 0.07f};

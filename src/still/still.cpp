@@ -1,8 +1,8 @@
 #include "still/still.h"
 
 #include <chrono>
-#include <cstdarg>
 #include <cmath>
+#include <cstdarg>
 #include <cstdio>
 #include <memory>
 
@@ -50,14 +50,15 @@ struct TexelStack {
   render::TexelIntegrator integrator;
   TexelStack(const scene::Scene& sc, const scene::Model& model, accel::Device& device,
              bool progress, bool camera_rays)
-      : texels(hair::make_texel_set(model.styled, model.strands, sc.hair,
-                                    {sc.render.texel.tolerance, sc.render.texel.density_resolution})),
+      : texels(
+            hair::make_texel_set(model.styled, model.strands, sc.hair,
+                                 {sc.render.texel.tolerance, sc.render.texel.density_resolution})),
         head(device, &model.head, nullptr, {}),
         scene(device, texels.bounds, &texels.hulls),
-        camera(camera_rays ? std::make_unique<accel::TexelScene>(
-                                 device, texels.bounds, &texels.hulls,
-                                 render::camera_margin(sc, texels))
-                           : nullptr),
+        camera(camera_rays
+                   ? std::make_unique<accel::TexelScene>(device, texels.bounds, &texels.hulls,
+                                                         render::camera_margin(sc, texels))
+                   : nullptr),
         integrator({&sc, &model.head, &texels, &head, &scene, camera.get(), camera_rays},
                    progress) {}
 
@@ -112,9 +113,9 @@ void render_texels(const scene::Scene& sc, const scene::Model& model, accel::Dev
   r.image = stack.integrator.render(&rs, progress);
   ray_stats(r, rs);
   stack.add_stats(sc, r);
-  r.stats.push_back({"BVH build", format("%.3f s", stack.head.build_seconds() +
-                                                       stack.scene.build_seconds() +
-                                                       stack.camera->build_seconds())});
+  r.stats.push_back(
+      {"BVH build", format("%.3f s", stack.head.build_seconds() + stack.scene.build_seconds() +
+                                         stack.camera->build_seconds())});
   r.stats.push_back({"march", format("%g steps per texel width", sc.render.texel.steps)});
 }
 
@@ -138,7 +139,8 @@ void render_raster(const scene::Scene& sc, const scene::Model& model, bool progr
 float fibre_pixels(const scene::Scene& sc, const hair::Strands& strands) {
   const Vec3 eye = sc.camera.position;
   const Vec3 forward = glm::normalize(sc.camera.look_at - sc.camera.position);
-  const float pixel_angle = 2.0f * std::tan(radians(sc.camera.fov_y) * 0.5f) / float(sc.render.height);
+  const float pixel_angle =
+      2.0f * std::tan(radians(sc.camera.fov_y) * 0.5f) / float(sc.render.height);
   // Every hair's midpoint control point, its radius there: the mean diameter on screen.
   double sum = 0;
   size_t n = 0;
@@ -162,12 +164,12 @@ ModeChoice choose_mode(const scene::Scene& sc, const scene::Model& model) {
     c.reason = "strands: the hair comes from a file (no curly volumes for texels)";
   } else if (c.fibre_pixels < kTexelFibrePixels) {
     c.mode = scene::RenderMode::texels;
-    c.reason = format("texels: mean fibre diameter %.3g px < %g px", c.fibre_pixels,
-                      kTexelFibrePixels);
+    c.reason =
+        format("texels: mean fibre diameter %.3g px < %g px", c.fibre_pixels, kTexelFibrePixels);
   } else {
     c.mode = scene::RenderMode::strands;
-    c.reason = format("strands: mean fibre diameter %.3g px >= %g px", c.fibre_pixels,
-                      kTexelFibrePixels);
+    c.reason =
+        format("strands: mean fibre diameter %.3g px >= %g px", c.fibre_pixels, kTexelFibrePixels);
   }
   return c;
 }
@@ -178,7 +180,8 @@ Result render(const scene::Scene& sc, const scene::Model& model, accel::Device& 
   auto t0 = std::chrono::steady_clock::now();
   const ModeChoice choice = choose_mode(sc, model);
   r.mode = choice.mode;
-  if (sc.render.mode == scene::RenderMode::automatic) r.stats.push_back({"auto mode", choice.reason});
+  if (sc.render.mode == scene::RenderMode::automatic)
+    r.stats.push_back({"auto mode", choice.reason});
   switch (choice.mode) {
     case scene::RenderMode::texels:
       render_texels(sc, model, device, progress, r, t0);

@@ -64,9 +64,10 @@ TEST(TexelShadows, StrandsLitByTexelsMatchFibreShadows) {
   Image no_shadows = render(unlit, scene::RenderMode::strands, scene::ShadowMethod::fibres);
   image::TileComparison t = tiles(texels, fibres), noise = tiles(reseeded, fibres),
                         off = tiles(no_shadows, fibres);
-  std::printf("texel-lit vs fibre-lit strands: %d of %d tiles over 0.03, worst %.4f; another "
-              "seed: %d, worst %.4f; no shadows: %d, worst %.4f\n",
-              t.over, t.tiles, t.worst, noise.over, noise.worst, off.over, off.worst);
+  std::printf(
+      "texel-lit vs fibre-lit strands: %d of %d tiles over 0.03, worst %.4f; another "
+      "seed: %d, worst %.4f; no shadows: %d, worst %.4f\n",
+      t.over, t.tiles, t.worst, noise.over, noise.worst, off.over, off.worst);
   EXPECT_LT(t.worst, 0.13);
   EXPECT_LE(t.over, 3 * t.tiles / 100);
   for (int c = 0; c < 3; ++c) EXPECT_NEAR(mean(texels, c), mean(fibres, c), 0.03 * mean(fibres, c));
@@ -89,8 +90,9 @@ TEST(TexelShadows, TilesAgreeWithFibreShadowedStrands) {
     scene::Scene sc = sized(base, 256, 16);
     const bool is_long = base.source == long_hair;
     Image fibres = render(sc, scene::RenderMode::strands, scene::ShadowMethod::fibres);
-    for (auto [mode, shadows] : {std::pair{scene::RenderMode::strands, scene::ShadowMethod::texels},
-                                 std::pair{scene::RenderMode::texels, scene::ShadowMethod::fibres}}) {
+    for (auto [mode, shadows] :
+         {std::pair{scene::RenderMode::strands, scene::ShadowMethod::texels},
+          std::pair{scene::RenderMode::texels, scene::ShadowMethod::fibres}}) {
       Image img = render(sc, mode, shadows);
       image::TileComparison t = tiles(img, fibres);
       const bool texels = mode == scene::RenderMode::texels;
@@ -120,8 +122,9 @@ TEST(Auto, StrandsOnTheDefaultCameraTexelsTenTimesFarther) {
   // The render says which mode ran (at a small size with the same fibre size: the
   // camera's field of view narrowed with the image).
   far.render.width = far.render.height = 64;
-  far.camera.fov_y = 2.0f * degrees(std::atan(std::tan(radians(sc.camera.fov_y) / 2) * 64.0f /
-                                             float(sc.render.height)));
+  far.camera.fov_y =
+      2.0f *
+      degrees(std::atan(std::tan(radians(sc.camera.fov_y) / 2) * 64.0f / float(sc.render.height)));
   EXPECT_NEAR(still::choose_mode(far, m).fibre_pixels, chosen.fibre_pixels,
               0.02 * chosen.fibre_pixels);
   still::Result r = still::render(far, m, device, false);

@@ -55,7 +55,9 @@ double peak_rss_mb() {
     if (line.rfind("VmHWM:", 0) == 0) return std::atof(line.c_str() + 6) / 1024.0;
   return 0;
 }
-void reset_peak_rss() { std::ofstream("/proc/self/clear_refs") << "5"; }
+void reset_peak_rss() {
+  std::ofstream("/proc/self/clear_refs") << "5";
+}
 
 struct Timing {
   double prep = 0, render = 0, total = 0, peak_mb = 0;
@@ -86,9 +88,8 @@ void faithfulness(const char* label, const scene::Scene& base, accel::Device& de
   for (int c = 1; c < 3; ++c) {
     Image img = still::render(configured(base, kConfigs[c]), m, device, false).image;
     image::TileComparison t = image::compare_tiles(img, ref, 6.0f, 32, 0.03);
-    std::printf("  %-22s %-24s %4d of %4d tiles over 0.03, worst %.4f (%+.4f) at (%d, %d)\n",
-                label, kConfigs[c].name, t.over, t.tiles, t.worst, t.worst_signed, t.worst_x,
-                t.worst_y);
+    std::printf("  %-22s %-24s %4d of %4d tiles over 0.03, worst %.4f (%+.4f) at (%d, %d)\n", label,
+                kConfigs[c].name, t.over, t.tiles, t.worst, t.worst_signed, t.worst_x, t.worst_y);
   }
 }
 
@@ -130,9 +131,9 @@ void noise(const scene::Scene& base, int size, accel::Device& device) {
     const double need = cross(x, rmse, target);
     double t_need = NAN;
     if (std::isfinite(need))
-      t_need = std::exp(std::log(secs.front()) +
-                        std::log(need / x.front()) / std::log(x.back() / x.front()) *
-                            std::log(secs.back() / secs.front()));
+      t_need = std::exp(std::log(secs.front()) + std::log(need / x.front()) /
+                                                     std::log(x.back() / x.front()) *
+                                                     std::log(secs.back() / secs.front()));
     std::printf("  %-24s", c.name);
     for (double e : rmse) std::printf(" %11.5f", e);
     std::printf("   %12.1f   %14.3f\n", need, t_need);

@@ -112,13 +112,9 @@ struct Shader {
                         const accel::Hit& h) {
     if (!in.texel_shadows || !sc.render.shadows || !l.shadows) return visibility(l, x, ls, hair);
     const size_t li = size_t(&l - sc.lights.data());
-    ++shadow_rays;  // the head's shadow is still traced
-    if (head_blocks(x, ls)) return 0.0f;
-    return in.texel_shadows->hair_visibility(li, in.strands->volume[hair], in.strands->uv[hair],
-                                             hair_t(h, hair));
-  }
-  bool head_blocks(const Vec3& x, const LightSample& ls) const {
-    return in.texel_shadows->head_occludes(x, ls.L, 0.0f, ls.tfar);
+    ++shadow_rays;  // a lookup, and the head's shadow traced where its edge is near
+    return in.texel_shadows->strand_visibility(li, in.strands->volume[hair], in.strands->uv[hair],
+                                               hair_t(h, hair), x, ls.L, ls.tfar);
   }
 
   Vec3 shade_hair(const accel::Hit& h, const Vec3& org, const Vec3& dir) {

@@ -455,10 +455,14 @@ float TexelIntegrator::skin_hair_visibility(int slot, const accel::Hit& h) const
          h.u * skin_[tri[1] * S + size_t(slot)] + h.v * skin_[tri[2] * S + size_t(slot)];
 }
 
-Vec3 TexelIntegrator::cache_lookup(uint32_t texel, int slot, const Vec3& uvs) const {
+Vec3 TexelIntegrator::cache_lookup(uint32_t texel, int slot, const Vec3& uvs,
+                                   Vec2* head_range) const {
   const int g = grid_;
   const float* c = &cache_[((size_t(texel) * slots_ + size_t(slot)) * g * g * g) * kCacheValues];
-  if (g == 1) return Vec3(c[0], c[1], c[2]);
+  if (g == 1) {
+    if (head_range) *head_range = Vec2(c[2]);
+    return Vec3(c[0], c[1], c[2]);
+  }
   // Trilinear on the grid of points i / (g - 1), which includes the faces. Optical depth
   // is interpolated, not transmittance: through a homogeneous slab it is linear in depth.
   float f[3];
@@ -469,24 +473,28 @@ Vec3 TexelIntegrator::cache_lookup(uint32_t texel, int slot, const Vec3& uvs) co
     f[a] = x - float(i0[a]);
   }
   Vec3 r(0);
+  Vec2 range(1, 0);
   for (int corner = 0; corner < 8; ++corner) {
     int x = i0[0] + (corner & 1), y = i0[1] + (corner >> 1 & 1), z = i0[2] + (corner >> 2 & 1);
     float w = (corner & 1 ? f[0] : 1 - f[0]) * (corner & 2 ? f[1] : 1 - f[1]) *
               (corner & 4 ? f[2] : 1 - f[2]);
     const float* p = c + kCacheValues * size_t((z * g + y) * g + x);
     r += w * Vec3(p[0], p[1], p[2]);
+    range = Vec2(std::min(range.x, p[2]), std::max(range.y, p[2]));
   }
+  if (head_range) *head_range = range;
   return r;
 }
 
-float TexelIntegrator::hair_visibility(size_t light, uint32_t volume, const Vec2& uv,
-                                       float t) const {
-  if (!cached(light) || volume + 1 >= volume_first_.size()) return 1.0f;
+float TexelIntegrator::strand_visibility(size_t light, uint32_t volume, const Vec2& uv, float t,
+                                         const Vec3& x, const Vec3& L, float tfar) const {
+  if (!cached(light) || volume + 1 >= volume_first_.size())
+    return in_.head_scene->occluded(x, L, 0.0f, tfar) ? 0.0f : 1.0f;
   const hair::TexelSet& ts = *in_.texels;
   // The volume's texels tile [0, 1] in t in order: find the one holding t.
   auto first = by_volume_.begin() + volume_first_[volume],
        last = by_volume_.begin() + volume_first_[volume + 1];
-  if (first == last) return 1.0f;
+  if (first == last) return in_.head_scene->occluded(x, L, 0.0f, tfar) ? 0.0f : 1.0f;
   auto it =
       std::upper_bound(first, last, t, [&](float x, uint32_t k) { return x < ts.texels[k].t0; });
   if (it != first) --it;
@@ -495,7 +503,13 @@ float TexelIntegrator::hair_visibility(size_t light, uint32_t volume, const Vec2
   // A strand's shadow ray skips the hair it starts on; the continuum's counterpart skips
   // the strand's own volume (see docs/TEXELS.md): a combed volume is a sheet a couple of
   // fibres thick, and the strands a camera sees lie on its outer face.
-  return std::exp(-cache_lookup(*it, cache_slot_[light], Vec3(uv.x, uv.y, s)).y);
+  Vec2 head;
+  const Vec3 c = cache_lookup(*it, cache_slot_[light], Vec3(uv.x, uv.y, s), &head);
+  // The head's shadow is traced where its edge crosses the cache cell (its corners
+  // disagree); where all eight see the light, or none does, the cache answers.
+  if (head.y <= 0) return 0.0f;
+  if (head.x < 1 && in_.head_scene->occluded(x, L, 0.0f, tfar)) return 0.0f;
+  return std::exp(-c.y);
 }
 
 double TexelIntegrator::optical_depth(const std::vector<accel::TexelInterval>& iv, const Vec3& org,

@@ -131,15 +131,12 @@ class TexelIntegrator {
 
   /// Whether light `light` (index into scene.lights) has cached shadows.
   bool cached(size_t light) const { return light < cache_slot_.size() && cache_slot_[light] >= 0; }
-  /// The hair's transmittance toward light `light` at the point (u, v, t) of curly
-  /// volume `volume`, read from the light cache in O(1) (no ray through hair); 1 if the
-  /// light is not cached. The head is not included: trace it separately.
-  float hair_visibility(size_t light, uint32_t volume, const Vec2& uv, float t) const;
-
-  /// Whether the head blocks the ray (the head scene alone, no hair).
-  bool head_occludes(const Vec3& org, const Vec3& dir, float tnear, float tfar) const {
-    return in_.head_scene->occluded(org, dir, tnear, tfar);
-  }
+  /// The visibility of light `light` (direction L, shadow ray extent tfar) from the
+  /// strand point x at (u, v, t) of curly volume `volume`: the hair's transmittance read
+  /// from the light cache in O(1) (no ray through hair), times the head's visibility,
+  /// traced against the head alone where the cache cell holds the head's shadow edge.
+  float strand_visibility(size_t light, uint32_t volume, const Vec2& uv, float t, const Vec3& x,
+                          const Vec3& L, float tfar) const;
 
   double cache_seconds() const { return cache_seconds_; }
   size_t cache_bytes() const { return (cache_.size() + skin_.size()) * sizeof(float); }
@@ -187,8 +184,10 @@ class TexelIntegrator {
   double ray_optical_depth(const Vec3& org, const Vec3& dir, float tnear, float tfar,
                            float footprint, Scratch& s, double max_depth) const;
   /// Trilinear interpolation in texel k's cache grid for `slot`: (optical depth of all
-  /// hair, of the hair of other volumes, head visibility).
-  Vec3 cache_lookup(uint32_t texel, int slot, const Vec3& uvs) const;
+  /// hair, of the hair of other volumes, head visibility); the head visibility's least
+  /// and greatest value over the cell's corners to *head_range.
+  Vec3 cache_lookup(uint32_t texel, int slot, const Vec3& uvs,
+                    Vec2* head_range = nullptr) const;
   /// The optical depth over (0, tfar) through all texels and through those of other
   /// volumes than `volume`; the march stops once the latter passes max_depth.
   void ray_optical_depths(const Vec3& org, const Vec3& dir, float tfar, uint32_t volume, Scratch& s,

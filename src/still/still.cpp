@@ -62,6 +62,8 @@ struct TexelStack {
         integrator({&sc, &model.head, &texels, &head, &scene, camera.get(), camera_rays},
                    progress) {}
 
+  size_t bytes() const { return texels.bytes() + integrator.bytes(); }
+
   void add_stats(const scene::Scene& sc, Result& r) const {
     const scene::TexelSettings& t = sc.render.texel;
     const int m = texels.density.empty() ? 0 : texels.density[0].size;
@@ -84,11 +86,17 @@ void render_strands(const scene::Scene& sc, const scene::Model& model, accel::De
   const bool texel_shadows =
       sc.render.shadows && sc.render.shadow_method == scene::ShadowMethod::texels;
   if (texel_shadows) need_volumes(sc, model, "/render/shadows: \"texels\"");
+  const int64_t embree_before = device.memory_bytes();
   accel::CurveSet curves =
       render::make_curve_set(model.strands, sc.material.hair.opacity, sc.render.curve_splits);
   accel::RenderScene scene(device, &model.head, &curves, {});
   std::unique_ptr<TexelStack> stack;
   if (texel_shadows) stack = std::make_unique<TexelStack>(sc, model, device, progress, false);
+  r.geometry_bytes = size_t(std::max<int64_t>(0, device.memory_bytes() - embree_before)) +
+                     curves.control.size() * sizeof(Vec4) +
+                     curves.segment_first.size() * 2 * sizeof(uint32_t) +
+                     curves.hairs() * (sizeof(float) + sizeof(Vec3)) +
+                     (stack ? stack->bytes() : 0);
   r.prepare_seconds = seconds_since(t0);
   render::RenderStats rs;
   render::RenderInput in{&sc, &model.head, &curves, &scene};
@@ -107,7 +115,10 @@ void render_strands(const scene::Scene& sc, const scene::Model& model, accel::De
 void render_texels(const scene::Scene& sc, const scene::Model& model, accel::Device& device,
                    bool progress, Result& r, std::chrono::steady_clock::time_point t0) {
   need_volumes(sc, model, "/render/mode: \"texels\"");
+  const int64_t embree_before = device.memory_bytes();
   TexelStack stack(sc, model, device, progress, true);
+  r.geometry_bytes =
+      size_t(std::max<int64_t>(0, device.memory_bytes() - embree_before)) + stack.bytes();
   r.prepare_seconds = seconds_since(t0);
   render::RenderStats rs;
   r.image = stack.integrator.render(&rs, progress);

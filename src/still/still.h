@@ -20,6 +20,9 @@ struct Result {
   double render_seconds = 0;   ///< the renderer alone (no modeling, no BVH or light cache)
   double prepare_seconds = 0;  ///< BVH builds, light cache, tessellation, GL context
   uint64_t camera_rays = 0, shadow_rays = 0;
+  /// What the renderer held for this still besides the model: its geometry arrays
+  /// (curves, or texels, hulls, density maps and caches) and Embree's BVH memory.
+  size_t geometry_bytes = 0;
   /// Labelled figures for the stats block, in print order.
   std::vector<std::pair<std::string, std::string>> stats;
 };

@@ -5,7 +5,9 @@
 // strands with fibre shadows, strands with texel shadows (render.shadows "texels"),
 // and texels. Per configuration: modeling, prep (curve BVH; texel set, BVHs and the
 // light cache), render, total (prep + render; medians of `runs`), and the process's
-// peak resident memory while it ran (VmHWM, reset before each configuration).
+// peak resident memory while it ran (VmHWM, reset before each configuration; it
+// includes the model, whose strands grow with the count), and the renderer's own
+// geometry (still::Result::geometry_bytes: arrays and Embree's BVH memory).
 // Then, at 1x: the tile-wise faithfulness of texels and of texel-shadowed strands to
 // fibre-shadowed strands (Gaussian blur of 6 px, 32 x 32 tiles, mean absolute RGB
 // over 0.03), on the scene and on scenes/long_hair.json; and time to equal noise:
@@ -60,7 +62,7 @@ void reset_peak_rss() {
 }
 
 struct Timing {
-  double prep = 0, render = 0, total = 0, peak_mb = 0;
+  double prep = 0, render = 0, total = 0, peak_mb = 0, geometry_mb = 0;
   Image image;
 };
 
@@ -73,6 +75,7 @@ Timing time_config(const scene::Scene& sc, const scene::Model& m, accel::Device&
     prep.push_back(res.prepare_seconds);
     render.push_back(res.render_seconds);
     total.push_back(res.prepare_seconds + res.render_seconds);
+    t.geometry_mb = double(res.geometry_bytes) / 1048576.0;
     if (r + 1 == runs) t.image = std::move(res.image);
   }
   t.prep = bench::median(prep), t.render = bench::median(render), t.total = bench::median(total);
@@ -174,8 +177,8 @@ int main(int argc, char** argv) {
   accel::Device device(base.render.threads);
   std::printf("scene: %s, %dx%d, %d spp, median of %d runs per figure\n", base.source.c_str(),
               args.size, args.size, args.spp, args.runs);
-  std::printf("%5s %8s %7s | %-24s %8s %8s %8s %8s\n", "hairs", "count", "model s", "mode",
-              "prep s", "render s", "total s", "peak MB");
+  std::printf("%5s %8s %7s | %-24s %8s %8s %8s %8s %8s\n", "hairs", "count", "model s", "mode",
+              "prep s", "render s", "total s", "peak MB", "geom MB");
   std::vector<std::vector<Timing>> all;
   for (int scale : scales) {
     scene::Scene sc = base;
@@ -185,8 +188,9 @@ int main(int argc, char** argv) {
     for (const Config& c : kConfigs) {
       row.push_back(time_config(configured(sc, c), m, device, args.runs));
       const Timing& t = row.back();
-      std::printf("%4dx %8zu %7.3f | %-24s %8.3f %8.3f %8.3f %8.0f\n", scale, m.strands.size(),
-                  m.total_seconds(), c.name, t.prep, t.render, t.total, t.peak_mb);
+      std::printf("%4dx %8zu %7.3f | %-24s %8.3f %8.3f %8.3f %8.0f %8.1f\n", scale,
+                  m.strands.size(), m.total_seconds(), c.name, t.prep, t.render, t.total, t.peak_mb,
+                  t.geometry_mb);
       std::fflush(stdout);
     }
     all.push_back(std::move(row));
@@ -203,8 +207,11 @@ int main(int argc, char** argv) {
   std::printf("  %dx / %dx render: strands %.2f, texel-shadowed strands %.2f, texels %.2f\n",
               scales.back(), scales.front(), last[0].render / first[0].render,
               last[1].render / first[1].render, last[2].render / first[2].render);
-  std::printf("  %dx / %dx peak MB: strands %.2f, texels %.2f\n", scales.back(), scales.front(),
-              last[0].peak_mb / first[0].peak_mb, last[2].peak_mb / first[2].peak_mb);
+  std::printf("  %dx / %dx peak MB (process): strands %.2f, texels %.2f; render geometry MB: "
+              "strands %.2f, texels %.2f\n",
+              scales.back(), scales.front(), last[0].peak_mb / first[0].peak_mb,
+              last[2].peak_mb / first[2].peak_mb, last[0].geometry_mb / first[0].geometry_mb,
+              last[2].geometry_mb / first[2].geometry_mb);
 
   std::printf("\nfaithfulness at %dx%d, %d spp, against strands with fibre shadows\n", args.size,
               args.size, args.spp);

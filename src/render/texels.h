@@ -186,8 +186,7 @@ class TexelIntegrator {
   /// Trilinear interpolation in texel k's cache grid for `slot`: (optical depth of all
   /// hair, of the hair of other volumes, head visibility); the head visibility's least
   /// and greatest value over the cell's corners to *head_range.
-  Vec3 cache_lookup(uint32_t texel, int slot, const Vec3& uvs,
-                    Vec2* head_range = nullptr) const;
+  Vec3 cache_lookup(uint32_t texel, int slot, const Vec3& uvs, Vec2* head_range = nullptr) const;
   /// The optical depth over (0, tfar) through all texels and through those of other
   /// volumes than `volume`; the march stops once the latter passes max_depth.
   void ray_optical_depths(const Vec3& org, const Vec3& dir, float tfar, uint32_t volume, Scratch& s,

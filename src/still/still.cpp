@@ -95,8 +95,7 @@ void render_strands(const scene::Scene& sc, const scene::Model& model, accel::De
   r.geometry_bytes = size_t(std::max<int64_t>(0, device.memory_bytes() - embree_before)) +
                      curves.control.size() * sizeof(Vec4) +
                      curves.segment_first.size() * 2 * sizeof(uint32_t) +
-                     curves.hairs() * (sizeof(float) + sizeof(Vec3)) +
-                     (stack ? stack->bytes() : 0);
+                     curves.hairs() * (sizeof(float) + sizeof(Vec3)) + (stack ? stack->bytes() : 0);
   r.prepare_seconds = seconds_since(t0);
   render::RenderStats rs;
   render::RenderInput in{&sc, &model.head, &curves, &scene};

@@ -143,6 +143,37 @@ TEST(Texel, ClipEndsAreOnTheBoundaryOfATwistedTexel) {
   EXPECT_EQ(hits, 300);
 }
 
+TEST(Texel, ClipGivesTheTexelCoordinatesOfItsEnds) {
+  // The march starts each span from the clip's (u, v, s): they must map back to the
+  // ray's points at t0 and t1 (to a small fraction of the width), and lie on a face.
+  for (uint64_t seed = 1; seed <= 4; ++seed) {
+    hair::StraightTexel tx{0, 0, 1, twisted_corners(seed)};
+    Rng rng(seed, 21);
+    for (int i = 0; i < 200; ++i) {
+      Vec3 target = hair::texel_point(tx, Vec3(rng.uniform(), rng.uniform(), rng.uniform()));
+      Vec3 org = target + 2.0f * glm::normalize(Vec3(rng.uniform() - 0.5f, rng.uniform() - 0.5f,
+                                                     rng.uniform() - 0.5f));
+      Vec3 dir = glm::normalize(target - org);
+      hair::TexelClip c;
+      ASSERT_TRUE(hair::clip_texel(tx, org, dir, 0, INFINITY, &c));
+      ASSERT_TRUE(c.exact0 && c.exact1);
+      EXPECT_LT(glm::length(hair::texel_point(tx, c.uvs0) - (org + c.t0 * dir)), 1e-3f * 0.08f);
+      EXPECT_LT(glm::length(hair::texel_point(tx, c.uvs1) - (org + c.t1 * dir)), 1e-3f * 0.08f);
+      auto on_face = [](const Vec3& p) {
+        return glm::any(glm::lessThanEqual(p, Vec3(1e-6f))) ||
+               glm::any(glm::greaterThanEqual(p, Vec3(1 - 1e-6f)));
+      };
+      EXPECT_TRUE(on_face(c.uvs0) && on_face(c.uvs1));
+    }
+    // From inside, the near end is cut at tnear and has no coordinates from a face.
+    hair::TexelClip c;
+    Vec3 inside = hair::texel_point(tx, Vec3(0.5f));
+    ASSERT_TRUE(hair::clip_texel(tx, inside, Vec3(0, 0, 1), 0, INFINITY, &c));
+    EXPECT_FALSE(c.exact0);
+    EXPECT_TRUE(c.exact1);
+  }
+}
+
 TEST(Texel, HomogeneousTransmittanceIsExpOfSigmaD) {
   // 100 hairs per unit (u,v) over a 0.2 x 0.2 cross-section: 2500 per unit area,
   // each 0.002 wide, so sigma = 5 per unit length across the fibres.

@@ -207,11 +207,12 @@ int main(int argc, char** argv) {
   std::printf("  %dx / %dx render: strands %.2f, texel-shadowed strands %.2f, texels %.2f\n",
               scales.back(), scales.front(), last[0].render / first[0].render,
               last[1].render / first[1].render, last[2].render / first[2].render);
-  std::printf("  %dx / %dx peak MB (process): strands %.2f, texels %.2f; render geometry MB: "
-              "strands %.2f, texels %.2f\n",
-              scales.back(), scales.front(), last[0].peak_mb / first[0].peak_mb,
-              last[2].peak_mb / first[2].peak_mb, last[0].geometry_mb / first[0].geometry_mb,
-              last[2].geometry_mb / first[2].geometry_mb);
+  std::printf(
+      "  %dx / %dx peak MB (process): strands %.2f, texels %.2f; render geometry MB: "
+      "strands %.2f, texels %.2f\n",
+      scales.back(), scales.front(), last[0].peak_mb / first[0].peak_mb,
+      last[2].peak_mb / first[2].peak_mb, last[0].geometry_mb / first[0].geometry_mb,
+      last[2].geometry_mb / first[2].geometry_mb);
 
   std::printf("\nfaithfulness at %dx%d, %d spp, against strands with fibre shadows\n", args.size,
               args.size, args.spp);

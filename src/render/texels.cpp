@@ -272,6 +272,7 @@ void TexelIntegrator::march_pixel(const Vec3& eye, const Vec3& centre, const Vec
       s.cone_boxes.insert(s.cone_boxes.end(), s.intervals.begin(), s.intervals.end());
     }
     const Scratch::Window w = s.windows[i];
+    s.window = int(i);  // knots are shared between samples within one window
     if (w.w0 >= tfar) return;
     // This sample's own stretches through the cone's texels, in depth order.
     s.boxes.clear();
@@ -575,11 +576,12 @@ TexelIntegrator::Radiance TexelIntegrator::radiance(const Vec3& org, const Vec3&
   // scatter toward it per unit extinction (ambient + Kajiya-Kay for each light, times the
   // light's cached visibility).
   auto knot = [&](uint32_t k, int j, const Vec3& uvs, float t, float* f, Vec3* S) {
-    for (const Scratch::SharedKnot& e : s.shared)
-      if (e.texel == k && e.knot == j) {
-        *f = e.f, *S = e.S;
-        return;
-      }
+    if (share)
+      for (const Scratch::SharedKnot& e : s.shared)
+        if (e.texel == k && e.knot == j && e.window == s.window) {
+          *f = e.f, *S = e.S;
+          return;
+        }
     Vec3 tangent;
     *f = extinction_scale(k, uvs, unit, &tangent);
     scene::KajiyaKay m = sc.material.hair;
@@ -599,7 +601,7 @@ TexelIntegrator::Radiance TexelIntegrator::radiance(const Vec3& org, const Vec3&
       L += v * ls.intensity * fr;
     }
     *S = L;
-    if (share) s.shared.push_back({k, j, *f, L});
+    if (share) s.shared.push_back({k, j, s.window, *f, L});
   };
   marcher(
       knot,
@@ -697,7 +699,7 @@ Image TexelIntegrator::render(RenderStats* stats, bool progress_enabled) const {
           Radiance rad = in_.camera_scene ? march_sample(cam.eye, centre, dir, tfar, pixel_angle,
                                                          sc.render.texel.steps, scratch)
                                           : march(cam.eye, dir, tfar, pixel_angle,
-                                                  sc.render.texel.steps, scratch, true);
+                                                  sc.render.texel.steps, scratch);
           sum += rad.L;
           coverage += 1 - rad.transmittance;
           float depth = rad.depth > 0 ? rad.depth : h ? h->t : 0.0f;

@@ -73,10 +73,12 @@ class TexelIntegrator {
     struct SharedKnot {
       uint32_t texel;
       int knot;
+      int window;  ///< a texel met in two windows has a span (and knots) in each
       float f;
       Vec3 S;
     };
     std::vector<SharedKnot> shared;
+    int window = 0;  ///< the pixel window being marched
     /// The gather windows of one pixel's cone, made as its samples need them: window i
     /// covers [w0, w1] and holds boxes[first, first + count).
     struct Window {

@@ -8,6 +8,7 @@
 #include <cstring>
 #include <mutex>
 
+#include "core/clip.h"
 #include "core/error.h"
 
 namespace tressel::accel {
@@ -429,33 +430,9 @@ void texel_intersect(const RTCIntersectFunctionNArguments* args) {
     b.lo -= Vec3(grow), b.hi += Vec3(grow);
   }
   float t0 = RTCRayN_tnear(ray, args->N, 0), t1 = RTCRayN_tfar(ray, args->N, 0);
-  for (int a = 0; a < 3; ++a) {
-    if (d[a] == 0) {
-      if (o[a] < b.lo[a] || o[a] > b.hi[a]) return;
-      continue;
-    }
-    float inv = 1.0f / d[a], ta = (b.lo[a] - o[a]) * inv, tb = (b.hi[a] - o[a]) * inv;
-    if (ta > tb) std::swap(ta, tb);
-    t0 = std::max(t0, ta), t1 = std::min(t1, tb);
-  }
-  if (!(t0 <= t1)) return;
-  if (g->hulls) {
-    // The convex hull: each plane cuts the stretch where the ray crosses it.
-    for (const Vec4& p : (*g->hulls)[args->primID]) {
-      const float dn = p.x * d.x + p.y * d.y + p.z * d.z;
-      const float dist = p.w + grow - (p.x * o.x + p.y * o.y + p.z * o.z);  // >= 0 inside
-      if (dn == 0) {
-        if (dist < 0) return;
-        continue;
-      }
-      const float t = dist / dn;
-      if (dn > 0)
-        t1 = std::min(t1, t);
-      else
-        t0 = std::max(t0, t);
-    }
-    if (!(t0 <= t1)) return;
-  }
+  if (!clip_to_box(b, o, d, &t0, &t1)) return;
+  // The convex hull: each plane cuts the stretch where the ray crosses it.
+  if (g->hulls && !clip_to_planes((*g->hulls)[args->primID], grow, o, d, &t0, &t1)) return;
   if (!gc->out) {
     // The nearest entry: report it as a hit, so traversal shrinks the ray to it.
     RTCHitN* hit = RTCRayHitN_HitN(args->rayhit, args->N);

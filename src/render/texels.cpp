@@ -8,6 +8,7 @@
 #include <cmath>
 #include <numeric>
 
+#include "core/clip.h"
 #include "core/progress.h"
 #include "render/internal.h"
 
@@ -221,33 +222,9 @@ bool TexelIntegrator::march_texels(const std::vector<accel::TexelInterval>& iv, 
 bool TexelIntegrator::thin_stretch(uint32_t k, const Vec3& o, const Vec3& d, float tnear,
                                    float tfar, float* t0, float* t1) const {
   const hair::TexelSet& ts = *in_.texels;
-  const Bounds3& b = ts.bounds[k];
   float a0 = tnear, a1 = tfar;
-  for (int a = 0; a < 3; ++a) {
-    if (d[a] == 0) {
-      if (o[a] < b.lo[a] || o[a] > b.hi[a]) return false;
-      continue;
-    }
-    const float inv = 1.0f / d[a];
-    float ta = (b.lo[a] - o[a]) * inv, tb = (b.hi[a] - o[a]) * inv;
-    if (ta > tb) std::swap(ta, tb);
-    a0 = std::max(a0, ta), a1 = std::min(a1, tb);
-  }
-  if (k < ts.hulls.size())
-    for (const Vec4& p : ts.hulls[k]) {
-      const float dn = p.x * d.x + p.y * d.y + p.z * d.z;
-      const float dist = p.w - (p.x * o.x + p.y * o.y + p.z * o.z);
-      if (dn == 0) {
-        if (dist < 0) return false;
-        continue;
-      }
-      const float t = dist / dn;
-      if (dn > 0)
-        a1 = std::min(a1, t);
-      else
-        a0 = std::max(a0, t);
-    }
-  if (!(a0 <= a1)) return false;
+  if (!clip_to_box(ts.bounds[k], o, d, &a0, &a1)) return false;
+  if (k < ts.hulls.size() && !clip_to_planes(ts.hulls[k], 0.0f, o, d, &a0, &a1)) return false;
   *t0 = a0, *t1 = a1;
   return true;
 }
@@ -513,41 +490,35 @@ float TexelIntegrator::strand_visibility(size_t light, uint32_t volume, const Ve
   return std::exp(-c.y);
 }
 
+template <class Marcher>
+double TexelIntegrator::depth_march(const Vec3& dir, double max_depth, Marcher&& marcher) const {
+  const Vec3 unit = glm::normalize(dir);
+  double tau = 0, sigma = 0;
+  marcher([&](uint32_t k, int, const Vec3& uvs, float, float* f,
+              Vec3*) { *f = extinction_scale(k, uvs, unit); },
+          [&](float sk, const Vec3&, uint32_t) { sigma += sk; },
+          [&](float, float dl) {
+            tau += sigma * dl;
+            sigma = 0;
+            return tau < max_depth;
+          });
+  return tau;
+}
+
 double TexelIntegrator::optical_depth(const std::vector<accel::TexelInterval>& iv, const Vec3& org,
                                       const Vec3& dir, float steps, float footprint, Scratch& s,
                                       double max_depth) const {
-  const Vec3 unit = glm::normalize(dir);
-  double tau = 0, sigma = 0;
-  march_texels(
-      iv, org, dir, steps, footprint, 0.0f, s,
-      [&](uint32_t k, int, const Vec3& uvs, float, float* f, Vec3*) {
-        *f = extinction_scale(k, uvs, unit);
-      },
-      [&](float sk, const Vec3&, uint32_t) { sigma += sk; },
-      [&](float, float dl) {
-        tau += sigma * dl;
-        sigma = 0;
-        return tau < max_depth;
-      });
-  return tau;
+  return depth_march(dir, max_depth, [&](auto&& knot, auto&& visit, auto&& step_end) {
+    march_texels(iv, org, dir, steps, footprint, 0.0f, s, knot, visit, step_end);
+  });
 }
 
 double TexelIntegrator::ray_optical_depth(const Vec3& org, const Vec3& dir, float tnear, float tfar,
                                           float footprint, Scratch& s, double max_depth) const {
-  const Vec3 unit = glm::normalize(dir);
-  double tau = 0, sigma = 0;
-  march_ray(
-      org, dir, tnear, tfar, in_.scene->render.texel.steps, footprint, 0.0f, s,
-      [&](uint32_t k, int, const Vec3& uvs, float, float* f, Vec3*) {
-        *f = extinction_scale(k, uvs, unit);
-      },
-      [&](float sk, const Vec3&, uint32_t) { sigma += sk; },
-      [&](float, float dl) {
-        tau += sigma * dl;
-        sigma = 0;
-        return tau < max_depth;
-      });
-  return tau;
+  return depth_march(dir, max_depth, [&](auto&& knot, auto&& visit, auto&& step_end) {
+    march_ray(org, dir, tnear, tfar, in_.scene->render.texel.steps, footprint, 0.0f, s, knot, visit,
+              step_end);
+  });
 }
 
 float TexelIntegrator::transmittance(const Vec3& org, const Vec3& dir, float tnear, float tfar,

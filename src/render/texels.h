@@ -182,6 +182,9 @@ class TexelIntegrator {
   /// A thin ray's stretch through texel k's box and hull within [tnear, tfar].
   bool thin_stretch(uint32_t k, const Vec3& org, const Vec3& dir, float tnear, float tfar,
                     float* t0, float* t1) const;
+  /// The optical-depth accumulation over whatever `marcher` walks, to max_depth.
+  template <class Marcher>
+  double depth_march(const Vec3& dir, double max_depth, Marcher&& marcher) const;
   /// Optical depth over a ray, gathering texels window by window from the first entry.
   double ray_optical_depth(const Vec3& org, const Vec3& dir, float tnear, float tfar,
                            float footprint, Scratch& s, double max_depth) const;

@@ -270,20 +270,6 @@ float TexelSet::extinction_scale(uint32_t k, const Vec3& uvs, Vec3* tangent) con
   return 2.0f * r * alive / std::max(area, 1e-12f);
 }
 
-TexelSample TexelSet::sample(uint32_t k, const Vec3& uvs, float footprint) const {
-  const StraightTexel& tx = texels[k];
-  const uint32_t vi = tx.volume;
-  TexelSample out;
-  out.volume = vi;
-  const float scale = extinction_scale(k, uvs, &out.tangent);
-  auto J = texel_jacobian(tx, uvs);
-  const DensityMap& dm = density[vi];
-  float cell = std::sqrt(glm::length(glm::cross(J[0], J[1]))) / float(std::max(1, dm.size));
-  float level = footprint > cell ? std::log2(footprint / cell) : 0.0f;
-  out.extinction = dm.lookup(uvs.x, uvs.y, level) * scale;
-  return out;
-}
-
 std::array<Vec4, 6> texel_hull(const StraightTexel& tx) {
   const auto& c = tx.corners;
   static const int faces[6][4] = {{0, 1, 3, 2}, {4, 5, 7, 6}, {0, 2, 6, 4},

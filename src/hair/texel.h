@@ -64,14 +64,6 @@ struct TexelParams {
   int density_resolution = 8;  ///< M of the density maps (rounded up to a power of two)
 };
 
-/// What a texel point holds for the integrator.
-struct TexelSample {
-  Vec3 tangent;      ///< unit fibre direction dT/dt of the curly volume
-  float extinction;  ///< fibre cross-section per unit length for a ray across the fibres:
-                     ///< n 2 r (hairs per area perpendicular to them, times their width)
-  uint32_t volume;
-};
-
 /// Every straight texel of a style with its density and lighting inputs.
 struct TexelSet {
   std::vector<StraightTexel> texels;
@@ -92,9 +84,6 @@ struct TexelSet {
   size_t size() const { return texels.size(); }
   /// Bytes held (for the benchmark's memory figures).
   size_t bytes() const;
-  /// The texel's contents at uvs: density (level chosen for a footprint of `footprint`
-  /// world units), tangent. uvs must lie in [0,1]^3.
-  TexelSample sample(uint32_t texel, const Vec3& uvs, float footprint) const;
   /// What multiplies the (u, v) density into the extinction at uvs: 2 r(t) alive(t) /
   /// |(Pu x Pv) . T|; the unit tangent goes to *tangent.
   float extinction_scale(uint32_t texel, const Vec3& uvs, Vec3* tangent) const;

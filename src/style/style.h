@@ -123,6 +123,12 @@ struct StyleParams {
   Perturb perturb;
 };
 
+/// The time one modeling phase took, for stats and benchmarks.
+struct PhaseTime {
+  std::string name;
+  double seconds = 0;
+};
+
 /// One curly volume per hair quad, with where it came from.
 struct Styled {
   Ellipse ellipse;
@@ -146,6 +152,8 @@ struct Styled {
   /// Quads whose corners diverged so far (> 45 degrees) that they were given
   /// curves of their own, combed along their centre (a whorl was needed there).
   size_t own_curve_quads = 0;
+  /// The phases of build, in order, with the time each took.
+  std::vector<PhaseTime> phases;
 };
 
 /// Styles every group (METHOD §3-§4). Throws InputError for operations that

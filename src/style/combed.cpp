@@ -1,0 +1,224 @@
+// The combed-down hairstyle (METHOD §3, paper Fig. 2): the head ellipse, the
+// two-segment model curve, the XZ correction that conforms it to the head, and
+// the push that keeps each edge curve its clearance.
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/error.h"
+#include "core/rng.h"
+#include "style/phases.h"
+
+namespace tressel::style {
+
+namespace {
+
+float smoothstep01(float x) {
+  x = std::clamp(x, 0.0f, 1.0f);
+  return x * x * (3 - 2 * x);
+}
+
+/// Cuts a cubic at arc length `len` from its start (bisection on the parameter).
+float param_at_length(const CubicBezier& c, float len) {
+  float lo = 0, hi = 1;
+  for (int it = 0; it < 40; ++it) {
+    float mid = 0.5f * (lo + hi);
+    (c.sub(0, mid).length(4) < len ? lo : hi) = mid;
+  }
+  return 0.5f * (lo + hi);
+}
+
+/// Horizontal distance from the axis to the head's outer surface at height y, azimuth phi.
+float head_reach(const accel::MeshQuery& head, const Ellipse& e, float phi, float y) {
+  Vec3 o(e.axis.x, y, e.axis.z);
+  auto hit = head.outermost_hit(o, horizontal(phi));
+  if (!hit) return 0.0f;
+  return glm::length(Vec2(hit->x - o.x, hit->z - o.z));
+}
+
+}  // namespace
+
+Ellipse fit_ellipse(const accel::MeshQuery& head, const Vec3& center) {
+  Ellipse e;
+  e.axis = center;
+  e.yc = center.y;
+  float sum = 0;
+  int n = 0;
+  for (int k = 0; k < 32; ++k) {
+    float phi = 2 * kPi * k / 32;
+    if (auto hit = head.outermost_hit(center, horizontal(phi))) {
+      sum += glm::length(*hit - center);
+      ++n;
+    }
+  }
+  auto top = head.outermost_hit(center, Vec3(0, 1, 0));
+  if (n == 0 || !top)
+    throw InputError("scalp centre " + std::to_string(center.x) + "," + std::to_string(center.y) +
+                     "," + std::to_string(center.z) + " is not inside the head (rays miss it)");
+  e.a = sum / n;
+  e.b = top->y - center.y;
+  return e;
+}
+
+BezierChain model_curve(const Ellipse& e, const Vec3& dir, float length, float c, float min_theta) {
+  // Work in the (r, y) half-plane of the direction's azimuth; x of Vec2 is r.
+  Vec3 d = glm::normalize(dir);
+  float horiz = std::sqrt(d.x * d.x + d.z * d.z);
+  // Ellipse point whose outward normal (cos/a, sin/b) has the elevation of d;
+  // never below the root's own height on the ellipse (a direction turned
+  // sideways at the top of the head still starts its arc at the top).
+  float theta0 = std::max(std::atan2(e.b * d.y, e.a * std::max(horiz, 1e-6f)), min_theta);
+  const float A = e.a + c, B = e.b + c;  // the clearance-offset ellipse
+  auto on = [&](float th, float sa, float sb) {
+    return Vec2(sa * std::cos(th), e.yc + sb * std::sin(th));
+  };
+  std::array<Vec2, 7> p;
+  CubicBezier first2d;
+  float h;  // handle length at the join (vertical)
+  if (theta0 > 1e-4f) {
+    // Arc from theta0 down to the widest point: the affine image of the circle-arc
+    // cubic, handle 4/3 tan(angle/4); the root lies on the head ellipse itself.
+    float k = 4.0f / 3.0f * std::tan(theta0 / 4);
+    Vec2 root = on(theta0, e.a, e.b);
+    Vec2 a0 = on(theta0, A, B);
+    Vec2 p1 = a0 + k * Vec2(A * std::sin(theta0), -B * std::cos(theta0));
+    h = k * B;
+    p[0] = root, p[1] = p1, p[2] = Vec2(A, e.yc + h), p[3] = Vec2(A, e.yc);
+  } else {
+    // Root at or below the widest point: leave the head along its normal, then fall.
+    Vec2 root = on(theta0, e.a, e.b);
+    float drop = std::min(0.25f * length, 0.3f);
+    h = drop / 3;
+    p[0] = root, p[1] = root + Vec2(std::cos(theta0), std::sin(theta0)) * (1.5f * c);
+    p[3] = Vec2(root.x + c, root.y - drop), p[2] = p[3] + Vec2(0, h);
+  }
+  auto to3 = [](const Vec2& q) { return Vec3(q.x, q.y, 0); };
+  CubicBezier first{{to3(p[0]), to3(p[1]), to3(p[2]), to3(p[3])}};
+  float s1 = first.length();
+  BezierChain chain;
+  if (length <= s1) {
+    // Short hair ends on the arc: keep [0, t], then split it in two (the halves
+    // of a de Casteljau split join C1 under the chain's uniform parametrization).
+    CubicBezier kept = first.sub(0, param_at_length(first, length));
+    auto [l, r] = kept.split(0.5f);
+    chain.points = {l.p[0], l.p[1], l.p[2], l.p[3], r.p[1], r.p[2], r.p[3]};
+  } else {
+    float l2 = length - s1;
+    // C1 at the join: the second segment's first handle mirrors the first's last.
+    if (h > 0.5f * l2) {
+      h = 0.5f * l2;
+      first.p[2] = first.p[3] + Vec3(0, h, 0);
+    }
+    Vec3 j = first.p[3];
+    Vec3 tip = j - Vec3(0, l2, 0);
+    chain.points = {
+        first.p[0], first.p[1], first.p[2], j, j - Vec3(0, h, 0), tip + Vec3(0, l2 / 3, 0), tip};
+  }
+  // Revolve into 3D about the vertical axis at the direction's azimuth.
+  float phi = horiz > 1e-6f ? std::atan2(d.x, d.z) : 0.0f;
+  Vec3 hdir = horizontal(phi);
+  for (Vec3& q : chain.points) q = Vec3(e.axis.x, q.y, e.axis.z) + hdir * q.x;
+  return chain;
+}
+
+float signed_distance(const accel::MeshQuery& head, const Vec3& x, Vec3* normal) {
+  Vec3 cp = head.closest_point(x, nullptr, normal);
+  float d = glm::length(x - cp);
+  return glm::dot(x - cp, *normal) < 0 ? -d : d;
+}
+
+float required_clearance(float clearance, const Vec3& x, const Vec3& root) {
+  return clearance * smoothstep01(glm::length(x - root) / kRootRamp);
+}
+
+BezierChain edge_curve(const accel::MeshQuery& head, const Ellipse& e, float clearance,
+                       const Vec3& P, const Vec3& dir, float length) {
+  const float root_theta = std::asin(std::clamp((P.y - e.yc) / e.b, -1.0f, 1.0f));
+  BezierChain c = model_curve(e, dir, length, clearance, root_theta);
+  // XZ correction: shift each control point horizontally by how far the head
+  // reaches beyond the ellipse at its height; below the widest point keep the
+  // shift of the widest point, so the hair keeps falling along gravity.
+  float phi = std::atan2(dir.x, dir.z);
+  Vec3 h = horizontal(phi);
+  float reach_c = head_reach(head, e, phi, e.yc);
+  for (Vec3& q : c.points) {
+    float shift;
+    if (q.y >= e.yc) {
+      float s = std::clamp((q.y - e.yc) / e.b, 0.0f, 0.95f);
+      shift =
+          head_reach(head, e, phi, std::min(q.y, e.yc + 0.95f * e.b)) - e.a * std::sqrt(1 - s * s);
+    } else {
+      shift = std::max(reach_c - e.a, head_reach(head, e, phi, q.y) - e.a);
+    }
+    q += h * shift;
+  }
+  Vec3 offset = P - c.points[0];
+  for (Vec3& q : c.points) q += offset;
+  // Guarantee the clearance: push every non-root control point out along the
+  // head normal where a sample is too close.
+  for (int iter = 0; iter < 16; ++iter) {
+    float worst = 0;
+    Vec3 push(0);
+    for (int k = 1; k <= 32; ++k) {
+      float t = float(k) / 32;
+      Vec3 n;
+      float deficit = required_clearance(clearance, c.eval(t), c.points[0]) -
+                      signed_distance(head, c.eval(t), &n);
+      if (deficit > worst) worst = deficit, push = n;
+    }
+    if (worst <= 0) break;
+    for (size_t i = 1; i < c.points.size(); ++i) c.points[i] += push * (1.2f * worst + 1e-5f);
+  }
+  return c;
+}
+
+CurvePool edge_curves(const scalp::Scalp& scalp, const accel::MeshQuery& head, const Ellipse& e,
+                      const StyleParams& params, const GroupPlan& plan,
+                      const std::vector<std::vector<Vec3>>& directions,
+                      const std::vector<float>& azimuth, uint64_t seed) {
+  const auto& groups = scalp.groups;
+  const size_t G = groups.size();
+  struct Job {
+    size_t g;
+    int r, c;
+  };
+  std::vector<Job> jobs;
+  CurvePool pool;
+  pool.first.assign(G + 1, 0);
+  for (size_t g = 0; g < G; ++g) {
+    pool.first[g] = jobs.size();
+    for (int r = 0; r <= groups[g].rows; ++r)
+      for (int c = 0; c <= groups[g].cols; ++c) jobs.push_back({g, r, c});
+  }
+  pool.first[G] = jobs.size();
+  pool.curves.resize(jobs.size());
+  pool.group.resize(jobs.size());
+  for (size_t k = 0; k < jobs.size(); ++k) pool.group[k] = jobs[k].g;
+  tbb::parallel_for(size_t(0), jobs.size(), [&](size_t k) {
+    const Job& j = jobs[k];
+    const auto& a = groups[j.g];
+    uint32_t v = a.vertex(j.r, j.c);
+    const GroupStyle& gs = plan.style[j.g];
+    float length = gs.length;
+    if (gs.length_variation > 0) {
+      Rng rng(seed, 0x6c656e677468ull /* "length" */, j.g, v);
+      length *= 1.0f + gs.length_variation * (2 * rng.uniform() - 1);
+    }
+    if (plan.sideburn_of[j.g] >= 0) {
+      const Sideburns& sb = params.sideburns[plan.sideburn_of[j.g]];
+      pool.curves[k] =
+          sideburn_curve(head, scalp.positions[v], scalp.normals[v], sb.length, sb.clearance);
+    } else {
+      // Where the direction is (nearly) vertical its azimuth says nothing: comb
+      // it the way its group combs (the mean azimuth of the group's corners).
+      Vec3 dir = directions[j.g][size_t(j.r) * (a.cols + 1) + j.c];
+      if (dir.x * dir.x + dir.z * dir.z < 0.05f * 0.05f)
+        dir = glm::normalize(Vec3(0, dir.y, 0) + 0.05f * horizontal(azimuth[j.g]));
+      pool.curves[k] = edge_curve(head, e, params.clearance, scalp.positions[v], dir, length);
+    }
+  });
+  return pool;
+}
+
+}  // namespace tressel::style

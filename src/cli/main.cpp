@@ -50,6 +50,18 @@ void check_output_path(const std::string& path) {
     throw InputError("output " + path + ": directory " + dir + " does not exist");
 }
 
+/// "ellipse 0.001, names 0.000, ..." for the style's phases.
+std::string style_phases(const scene::Model& m) {
+  std::string line;
+  char buf[96];
+  for (const style::PhaseTime& p : m.styled.phases) {
+    std::snprintf(buf, sizeof buf, "%s%s %.3f", line.empty() ? "" : ", ", p.name.c_str(),
+                  p.seconds);
+    line += buf;
+  }
+  return line;
+}
+
 void print_warnings(const scalp::Scalp& s) {
   for (const std::string& w : s.warnings) std::fprintf(stderr, "tressel: warning: %s\n", w.c_str());
 }
@@ -95,13 +107,15 @@ int cmd_render(const RenderOptions& o) {
     std::printf("  %-15s %.3f s (head %.3f, scalp %.3f, style %.3f, hair %.3f)\n", "modeling",
                 model.total_seconds(), model.head_seconds, model.scalp_seconds, model.style_seconds,
                 model.hair_seconds);
+    if (!model.styled.phases.empty())
+      std::printf("  %-15s %s\n", "  style phases", style_phases(model).c_str());
     for (const auto& [label, value] : r.stats)
       std::printf("  %-15s %s\n", label.c_str(), value.c_str());
   }
   return 0;
 }
 
-int cmd_info(const std::string& path) {
+int cmd_info(const std::string& path, bool timing) {
   scene::Scene sc = load(path);
   accel::Device device(sc.render.threads);
   scene::Model model = scene::build_model(sc, device);
@@ -146,6 +160,11 @@ int cmd_info(const std::string& path) {
   std::printf("straight texels %zu (render.texel.tolerance %g)\n",
               hair::straight_texels(model.styled, sc.render.texel.tolerance).size(),
               sc.render.texel.tolerance);
+  if (timing) {
+    std::printf("modeling time   %.3f s\n", model.total_seconds());
+    for (const style::PhaseTime& p : model.phases)
+      std::printf("  %-26s %8.3f s\n", p.name.c_str(), p.seconds);
+  }
   return 0;
 }
 
@@ -349,9 +368,13 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.0, 1.0));
   diff->add_option("-o,--output", dopt.out, "Write the absolute difference as EXR");
   std::string info_path;
+  bool info_timing = false;
   auto* info = app.add_subcommand("info", "Model a scene and print its counts.");
   info->add_option("scene", info_path, "Scene file; omitted: the built-in default")
       ->check(CLI::ExistingFile);
+  info->add_flag("--timing", info_timing,
+                 "Also print the time of every modeling phase (head, scalp, each style phase, "
+                 "hair)");
 
   try {
     app.parse(argc, argv);
@@ -364,7 +387,7 @@ int main(int argc, char** argv) {
       std::cout << scene::default_scene_json();
       return 0;
     }
-    if (*info) return cmd_info(info_path);
+    if (*info) return cmd_info(info_path, info_timing);
     if (*scalp_cmd) return cmd_scalp(scalp_path, scalp_obj, scalp_image);
     if (*export_cmd) return cmd_export(export_path, export_out, export_samples);
     if (*diff) return cmd_diff(dopt);

@@ -25,6 +25,7 @@ Model build_model(const Scene& scene, accel::Device& device, Stage stage) {
   else
     m.head = head::load_obj(resolve_path(scene, scene.head.path), scene.head.transform);
   m.head_seconds = since(t0);
+  m.phases.push_back({"head", m.head_seconds});
 
   if (!scene.hair_file.path.empty() && stage == Stage::hair) {
     // Hair made elsewhere: no scalp and no style, the file's strands as they are.
@@ -37,6 +38,7 @@ Model build_model(const Scene& scene, accel::Device& device, Stage stage) {
     p.default_thickness *= xf.scale;
     m.strands = hair::strands_from_polylines(p, scene.hair_file.use_colors);
     m.hair_seconds = since(t0);
+    m.phases.push_back({"hair file", m.hair_seconds});
     return m;
   }
 
@@ -44,15 +46,19 @@ Model build_model(const Scene& scene, accel::Device& device, Stage stage) {
   accel::MeshQuery query(device, m.head);
   m.scalp = scalp::build_scalp(scene.scalp, query);
   m.scalp_seconds = since(t0);
+  m.phases.push_back({"scalp", m.scalp_seconds});
   if (stage == Stage::scalp) return m;
 
   t0 = std::chrono::steady_clock::now();
   m.styled = style::build(m.scalp, query, scene.style, scene.seed);
   m.style_seconds = since(t0);
+  for (const style::PhaseTime& p : m.styled.phases)
+    m.phases.push_back({"style: " + p.name, p.seconds});
 
   t0 = std::chrono::steady_clock::now();
   m.strands = hair::make_strands(m.styled, scene.hair, scene.seed, scene.style.perturb.tip);
   m.hair_seconds = since(t0);
+  m.phases.push_back({"hair", m.hair_seconds});
   return m;
 }
 

@@ -13,6 +13,8 @@ struct Model {
   style::Styled styled;
   hair::Strands strands;
   double head_seconds = 0, scalp_seconds = 0, style_seconds = 0, hair_seconds = 0;
+  /// Every phase in order: head, scalp, the style's phases ("style: ..."), hair.
+  std::vector<style::PhaseTime> phases;
   double total_seconds() const {
     return head_seconds + scalp_seconds + style_seconds + hair_seconds;
   }

@@ -6,6 +6,10 @@
 // with a curve that moved. Sideburns keep their own, smaller clearance.
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
+#include <array>
+#include <cmath>
+
 #include "core/volume.h"
 #include "style/phases.h"
 
@@ -21,33 +25,88 @@ std::vector<float> interior_clearance(const StyleParams& params, const GroupPlan
   return need;
 }
 
+namespace {
+
+constexpr int kGrid = 5, kSteps = 16;  // (u,v) grid and t samples of the interior check
+
+/// One volume's clearance check at one t: the 5x5 (u,v) samples' deficits in
+/// grid order. The centre and the four corners are measured first; a sample
+/// whose deficit their distances already bound below zero (distance is
+/// 1-Lipschitz, and the required clearance never exceeds `need`) cannot be the
+/// largest and is not measured. Unmeasured samples get their (negative) bound.
+struct Slice {
+  std::array<Vec3, kGrid * kGrid> x, normal;
+  std::array<float, kGrid * kGrid> deficit;
+};
+
+void measure_slice(const accel::MeshQuery& head, float need, const std::array<Vec3, 4>& corner,
+                   const std::array<Vec3, 4>& root, Slice& s) {
+  std::array<Vec3, kGrid * kGrid> roots;
+  for (int a = 0; a < kGrid; ++a)
+    for (int b = 0; b < kGrid; ++b) {
+      auto w = bilinear_weights(a / float(kGrid - 1), b / float(kGrid - 1));
+      Vec3 x(0), r(0);
+      for (int i = 0; i < 4; ++i) x += w[i] * corner[i], r += w[i] * root[i];
+      s.x[a * kGrid + b] = x;
+      roots[a * kGrid + b] = r;
+    }
+  auto exact = [&](int i) {  // returns the signed distance
+    float sd = signed_distance(head, s.x[i], &s.normal[i]);
+    s.deficit[i] = required_clearance(need, s.x[i], roots[i]) - sd;
+    return sd;
+  };
+  const int anchors[5] = {(kGrid / 2) * kGrid + kGrid / 2, 0, kGrid - 1, (kGrid - 1) * kGrid,
+                          kGrid * kGrid - 1};
+  float anchor_sd[5];
+  for (int k = 0; k < 5; ++k) anchor_sd[k] = exact(anchors[k]);
+  for (int i = 0; i < kGrid * kGrid; ++i) {
+    if (i == anchors[0] || i == anchors[1] || i == anchors[2] || i == anchors[3] ||
+        i == anchors[4])
+      continue;
+    float lower = -INFINITY;  // a lower bound on the signed distance at sample i
+    for (int k = 0; k < 5; ++k)
+      lower = std::max(lower, anchor_sd[k] - glm::length(s.x[i] - s.x[anchors[k]]));
+    if (need - lower < -kBoundSlack)
+      s.deficit[i] = need - lower;
+    else
+      exact(i);
+  }
+}
+
+}  // namespace
+
 std::vector<Vec3> measure_pushes(const ClearanceCheck& check, const std::vector<BezierChain>& P,
-                                 const std::vector<uint8_t>& active) {
+                                 const std::vector<uint8_t>& active, std::vector<float>* margin) {
   const VolumeCorners& corners = check.corners;
   std::vector<Vec3> push(corners.size(), Vec3(0));
   tbb::parallel_for(size_t(0), corners.size(), [&](size_t q) {
     if (!active[q]) return;
     const auto& c = corners[q];
-    float worst = 0;
-    for (float u : {0.0f, 0.25f, 0.5f, 0.75f, 1.0f})
-      for (float v : {0.0f, 0.25f, 0.5f, 0.75f, 1.0f}) {
-        auto w = bilinear_weights(u, v);
-        for (int k = 1; k <= 16; ++k) {
-          float t = float(k) / 16;
-          Vec3 x(0), root(0);
-          for (int i = 0; i < 4; ++i) x += w[i] * P[c[i]].eval(t), root += w[i] * P[c[i]].points[0];
-          Vec3 n;
-          float deficit =
-              required_clearance(check.need[q], x, root) - signed_distance(check.head, x, &n);
-          if (deficit > worst) worst = deficit, push[q] = n * (1.2f * deficit + 1e-5f);
-        }
+    std::array<Vec3, 4> root;
+    for (int i = 0; i < 4; ++i) root[i] = P[c[i]].points[0];
+    std::array<Slice, kSteps> slices;
+    for (int k = 1; k <= kSteps; ++k) {
+      float t = float(k) / kSteps;
+      std::array<Vec3, 4> at;
+      for (int i = 0; i < 4; ++i) at[i] = P[c[i]].eval(t);
+      measure_slice(check.head, check.need[q], at, root, slices[k - 1]);
+    }
+    // The largest deficit, first in (u, v, t) order.
+    float worst = 0, largest = -INFINITY;
+    for (int i = 0; i < kGrid * kGrid; ++i)
+      for (int k = 0; k < kSteps; ++k) {
+        float deficit = slices[k].deficit[i];
+        if (deficit > worst)
+          worst = deficit, push[q] = slices[k].normal[i] * (1.2f * deficit + 1e-5f);
+        largest = std::max(largest, deficit);
       }
+    if (margin) (*margin)[q] = -largest;
   });
   return push;
 }
 
 std::vector<uint8_t> apply_pushes(const VolumeCorners& corners, const std::vector<Vec3>& push,
-                                  std::vector<BezierChain>& pool) {
+                                  std::vector<BezierChain>& pool, std::vector<float>* moved_by) {
   std::vector<Vec3> curve_push(pool.size(), Vec3(0));
   std::vector<uint8_t> moved(pool.size(), 0);
   bool any = false;
@@ -63,6 +122,10 @@ std::vector<uint8_t> apply_pushes(const VolumeCorners& corners, const std::vecto
   for (size_t idx = 0; idx < pool.size(); ++idx)
     if (moved[idx])
       for (size_t i = 1; i < pool[idx].points.size(); ++i) pool[idx].points[i] += curve_push[idx];
+  if (moved_by) {
+    moved_by->assign(pool.size(), 0.0f);
+    for (size_t idx = 0; idx < pool.size(); ++idx) (*moved_by)[idx] = glm::length(curve_push[idx]);
+  }
   std::vector<uint8_t> again;
   if (!any) return again;
   again.resize(corners.size());
@@ -74,8 +137,22 @@ std::vector<uint8_t> apply_pushes(const VolumeCorners& corners, const std::vecto
 
 void keep_interior_clearance(const ClearanceCheck& check, std::vector<BezierChain>& pool,
                              std::vector<uint8_t> active) {
-  for (int pass = 0; pass < 8 && !active.empty(); ++pass)
-    active = apply_pushes(check.corners, measure_pushes(check, pool, active), pool);
+  // margin[q]: a lower bound on (distance - required clearance) over volume q's
+  // samples, exact where it was last measured. Its samples move by at most the
+  // longest push of its corner curves, so a volume whose bound stays positive
+  // would measure no push: it is not measured again (same result, fewer queries).
+  std::vector<float> margin(check.corners.size(), -INFINITY), moved_by;
+  for (int pass = 0; pass < 8 && !active.empty(); ++pass) {
+    std::vector<Vec3> push = measure_pushes(check, pool, active, &margin);
+    active = apply_pushes(check.corners, push, pool, &moved_by);
+    for (size_t q = 0; q < active.size(); ++q) {
+      if (!active[q]) continue;
+      float moved = 0;
+      for (size_t idx : check.corners[q]) moved = std::max(moved, moved_by[idx]);
+      margin[q] -= deficit_growth(check.need[q]) * moved;
+      if (margin[q] > kBoundSlack) active[q] = 0;
+    }
+  }
 }
 
 }  // namespace tressel::style

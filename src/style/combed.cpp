@@ -4,6 +4,7 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 #include "core/error.h"
@@ -132,6 +133,40 @@ float required_clearance(float clearance, const Vec3& x, const Vec3& root) {
   return clearance * smoothstep01(glm::length(x - root) / kRootRamp);
 }
 
+float deficit_growth(float clearance) {
+  return 1.0f + 1.5f * clearance / kRootRamp;
+}
+
+void keep_edge_clearance(const accel::MeshQuery& head, float clearance, BezierChain& c) {
+  // Push every non-root control point out along the head normal at the sample
+  // with the largest deficit, until no sample has one. A push of length s moves
+  // each sample by at most s, so its deficit grows by at most deficit_growth * s:
+  // a sample whose bound stays below zero cannot be the largest and is not
+  // measured again (the result is the same as measuring every sample).
+  constexpr int kSamples = 32;
+  std::array<float, kSamples + 1> bound;
+  bound.fill(INFINITY);
+  const float growth = deficit_growth(clearance);
+  for (int iter = 0; iter < 16; ++iter) {
+    float worst = 0;
+    Vec3 push(0);
+    for (int k = 1; k <= kSamples; ++k) {
+      if (bound[k] < -kBoundSlack) continue;
+      float t = float(k) / kSamples;
+      Vec3 n;
+      float deficit = required_clearance(clearance, c.eval(t), c.points[0]) -
+                      signed_distance(head, c.eval(t), &n);
+      bound[k] = deficit;
+      if (deficit > worst) worst = deficit, push = n;
+    }
+    if (worst <= 0) break;
+    const Vec3 step = push * (1.2f * worst + 1e-5f);
+    for (size_t i = 1; i < c.points.size(); ++i) c.points[i] += step;
+    const float moved = glm::length(step);
+    for (float& b : bound) b += growth * moved;
+  }
+}
+
 BezierChain edge_curve(const accel::MeshQuery& head, const Ellipse& e, float clearance,
                        const Vec3& P, const Vec3& dir, float length) {
   const float root_theta = std::asin(std::clamp((P.y - e.yc) / e.b, -1.0f, 1.0f));
@@ -155,21 +190,7 @@ BezierChain edge_curve(const accel::MeshQuery& head, const Ellipse& e, float cle
   }
   Vec3 offset = P - c.points[0];
   for (Vec3& q : c.points) q += offset;
-  // Guarantee the clearance: push every non-root control point out along the
-  // head normal where a sample is too close.
-  for (int iter = 0; iter < 16; ++iter) {
-    float worst = 0;
-    Vec3 push(0);
-    for (int k = 1; k <= 32; ++k) {
-      float t = float(k) / 32;
-      Vec3 n;
-      float deficit = required_clearance(clearance, c.eval(t), c.points[0]) -
-                      signed_distance(head, c.eval(t), &n);
-      if (deficit > worst) worst = deficit, push = n;
-    }
-    if (worst <= 0) break;
-    for (size_t i = 1; i < c.points.size(); ++i) c.points[i] += push * (1.2f * worst + 1e-5f);
-  }
+  keep_edge_clearance(head, clearance, c);
   return c;
 }
 

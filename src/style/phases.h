@@ -78,6 +78,17 @@ float signed_distance(const accel::MeshQuery& head, const Vec3& x, Vec3* normal)
 /// scalp, ramping to `clearance` once x is kRootRamp from the root.
 float required_clearance(float clearance, const Vec3& x, const Vec3& root);
 
+/// How fast a sample's clearance deficit can grow as the sample moves: 1 for
+/// the distance, plus the root ramp's steepest slope (smoothstep' = 1.5).
+float deficit_growth(float clearance);
+
+/// Float slack on deficit bounds: a sample is skipped only below -kBoundSlack.
+constexpr float kBoundSlack = 1e-5f;
+
+/// Pushes the curve's non-root control points out along the head normal until
+/// none of 32 samples is closer than the (ramped) clearance, at most 16 times.
+void keep_edge_clearance(const accel::MeshQuery& head, float clearance, BezierChain& c);
+
 /// The edge curve of a hair falling in direction `dir` from scalp vertex P
 /// (METHOD §3): the model curve, conformed to the head in XZ, placed at P, and
 /// pushed out wherever one of 32 samples comes closer than the clearance.
@@ -133,15 +144,19 @@ std::vector<float> interior_clearance(const StyleParams& params, const GroupPlan
                                       const Styled& out);
 
 /// For each active volume, the push its corner curves in P need (zero if none),
-/// from a 5x5 (u,v) grid and 16 samples in t.
+/// from a 5x5 (u,v) grid and 16 samples in t; `margin`, if given, receives each
+/// measured volume's smallest (distance - required clearance).
 std::vector<Vec3> measure_pushes(const ClearanceCheck& check, const std::vector<BezierChain>& P,
-                                 const std::vector<uint8_t>& active);
+                                 const std::vector<uint8_t>& active,
+                                 std::vector<float>* margin = nullptr);
 
 /// Moves every non-root control point of each pushed curve; a curve shared by
 /// several volumes takes the largest push asked of it, in volume order. Returns
-/// the volumes touching a moved curve, empty if nothing moved.
+/// the volumes touching a moved curve, empty if nothing moved; `moved_by`, if
+/// given, receives how far each curve moved.
 std::vector<uint8_t> apply_pushes(const VolumeCorners& corners, const std::vector<Vec3>& push,
-                                  std::vector<BezierChain>& pool);
+                                  std::vector<BezierChain>& pool,
+                                  std::vector<float>* moved_by = nullptr);
 
 /// Up to 8 passes of measure and apply over the volumes marked active.
 void keep_interior_clearance(const ClearanceCheck& check, std::vector<BezierChain>& pool,

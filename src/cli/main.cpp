@@ -13,8 +13,6 @@
 #include "hair/export.h"
 #include "hair/texel.h"
 #include "image/image_io.h"
-#include "render/render.h"
-#include "render/texels.h"
 #include "scene/model.h"
 #include "scene/scene.h"
 #include "still/still.h"
@@ -168,19 +166,6 @@ int cmd_info(const std::string& path, bool timing) {
   return 0;
 }
 
-/// A colour per group (golden-angle hues), for pictures of the grouping.
-Vec3 group_color(size_t g) {
-  float h = std::fmod(0.61803398875f * float(g) + 0.1f, 1.0f) * 6.0f;
-  float x = 1.0f - std::fabs(std::fmod(h, 2.0f) - 1.0f);
-  Vec3 c = h < 1   ? Vec3(1, x, 0)
-           : h < 2 ? Vec3(x, 1, 0)
-           : h < 3 ? Vec3(0, 1, x)
-           : h < 4 ? Vec3(0, x, 1)
-           : h < 5 ? Vec3(x, 0, 1)
-                   : Vec3(1, 0, x);
-  return 0.15f + 0.7f * c;
-}
-
 int cmd_export(const std::string& path, const std::string& out, int samples) {
   if (out.empty())
     throw InputError(
@@ -261,38 +246,10 @@ int cmd_scalp(const std::string& path, const std::string& obj_out, const std::st
                 s.positions.size(), s.sphere.quads.size(), s.groups.size());
   }
   if (!image_out.empty()) {
-    // The scalp quads, each group in its colour, NoHair quads dark, the rest pale;
-    // thin dark borders show the quads.
-    TriMesh m;
-    m.positions = s.positions;
-    std::vector<int> parity(s.sphere.quads.size(),
-                            0);  // checkerboard inside each group shows its array
-    for (const auto& g : s.groups)
-      for (int r = 0; r < g.rows; ++r)
-        for (int c = 0; c < g.cols; ++c) parity[g.quad(r, c)] = (r + c) & 1;
-    for (uint32_t q = 0; q < s.sphere.quads.size(); ++q) {
-      const auto& v = s.sphere.quads[q];
-      bool grows = std::binary_search(s.hair_quads.begin(), s.hair_quads.end(), q);
-      Vec3 c = s.quad_group[q] < 0 ? Vec3(0.8f)
-               : grows             ? group_color(size_t(s.quad_group[q]))
-                                   : Vec3(0.08f);
-      bool bald = false;
-      for (uint32_t x : v) bald |= s.no_hair[x] != 0;
-      if (s.quad_group[q] < 0 && bald) c = Vec3(0.08f);
-      if (parity[q]) c *= 0.8f;
-      m.triangles.push_back({v[0], v[1], v[2]});
-      m.triangles.push_back({v[0], v[2], v[3]});
-      m.face_colors.push_back(c);
-      m.face_colors.push_back(c);
-    }
-    m.compute_normals();
-    accel::RenderScene rs(device, &m, nullptr, {});
-    scene::Scene view = sc;
-    view.render.shadows = false;
-    Image img = render::render({&view, &m, nullptr, &rs}, nullptr, false);
+    Image img = still::scalp_picture(sc, s, device);
     image::write_exr(image_out, img);
     std::string png = image::preview_path(image_out);
-    image::write_png_preview(png, img, view.render.exposure);
+    image::write_png_preview(png, img, sc.render.exposure);
     std::printf("wrote %s and %s\n", image_out.c_str(), png.c_str());
   }
   return 0;

@@ -1,6 +1,8 @@
 #include "still/still.h"
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdarg>
 #include <cstdio>
 
@@ -24,13 +26,62 @@ std::string format(const char* fmt, ...) {
   return buf;
 }
 
+/// A colour per group (golden-angle hues), for pictures of the grouping.
+Vec3 group_color(size_t g) {
+  float h = std::fmod(0.61803398875f * float(g) + 0.1f, 1.0f) * 6.0f;
+  float x = 1.0f - std::fabs(std::fmod(h, 2.0f) - 1.0f);
+  Vec3 c = h < 1   ? Vec3(1, x, 0)
+           : h < 2 ? Vec3(x, 1, 0)
+           : h < 3 ? Vec3(0, 1, x)
+           : h < 4 ? Vec3(0, x, 1)
+           : h < 5 ? Vec3(x, 0, 1)
+                   : Vec3(1, 0, x);
+  return 0.15f + 0.7f * c;
+}
+
 void ray_stats(Result& r, const render::RenderStats& s) {
   r.render_seconds = s.seconds;
   r.camera_rays = s.camera_rays;
   r.shadow_rays = s.shadow_rays;
 }
 
+/// The scalp as a triangle mesh, each group's quads in its colour (a
+/// checkerboard inside each group shows its array), NoHair quads dark, the rest pale.
+TriMesh scalp_mesh(const scalp::Scalp& s) {
+  TriMesh m;
+  m.positions = s.positions;
+  std::vector<int> parity(s.sphere.quads.size(), 0);
+  for (const auto& g : s.groups)
+    for (int r = 0; r < g.rows; ++r)
+      for (int c = 0; c < g.cols; ++c) parity[g.quad(r, c)] = (r + c) & 1;
+  for (uint32_t q = 0; q < s.sphere.quads.size(); ++q) {
+    const auto& v = s.sphere.quads[q];
+    bool grows = std::binary_search(s.hair_quads.begin(), s.hair_quads.end(), q);
+    Vec3 c = s.quad_group[q] < 0 ? Vec3(0.8f)
+             : grows             ? group_color(size_t(s.quad_group[q]))
+                                 : Vec3(0.08f);
+    bool bald = false;
+    for (uint32_t x : v) bald |= s.no_hair[x] != 0;
+    if (s.quad_group[q] < 0 && bald) c = Vec3(0.08f);
+    if (parity[q]) c *= 0.8f;
+    m.triangles.push_back({v[0], v[1], v[2]});
+    m.triangles.push_back({v[0], v[2], v[3]});
+    m.face_colors.push_back(c);
+    m.face_colors.push_back(c);
+  }
+  m.compute_normals();
+  return m;
+}
+
 }  // namespace
+
+Image scalp_picture(const scene::Scene& sc, const scalp::Scalp& s, accel::Device& device) {
+  TriMesh m = scalp_mesh(s);
+  accel::RenderScene rs(device, &m, nullptr, {});
+  scene::Scene view = sc;
+  view.render.shadows = false;
+  return render::render({&view, &m, nullptr, &rs}, nullptr, false);
+}
 
 Result render(const scene::Scene& sc, const scene::Model& model, accel::Device& device,
               bool progress) {

@@ -28,4 +28,9 @@ struct Result {
 Result render(const scene::Scene& scene, const scene::Model& model, accel::Device& device,
               bool progress);
 
+/// A picture of the scalp's grouping from the scene's camera (no shadows): each
+/// group's quads in its colour with a checkerboard showing its array, NoHair
+/// quads dark, quads outside the groups pale.
+Image scalp_picture(const scene::Scene& scene, const scalp::Scalp& scalp, accel::Device& device);
+
 }  // namespace tressel::still

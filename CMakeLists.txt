@@ -30,50 +30,76 @@ pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
 
 configure_file(src/core/version.h.in ${CMAKE_BINARY_DIR}/generated/tressel/version.h)
 
-# One library per src/ folder; target_link_libraries states who may depend on whom.
+# One library per src/ folder. tressel_module(name [DEPENDS modules...]
+# [PRIVATE modules...] [LIBS targets...] [PRIVATE_LIBS targets...]) states who
+# may depend on whom; the same declarations are written to
+# ${CMAKE_BINARY_DIR}/fences.txt, which the fence test checks every #include in
+# src/ against (and docs/ARCHITECTURE.md's table against). A module may include
+# the headers of its own folder, of the modules it names, and of the modules
+# those name under DEPENDS (public dependencies carry over, private ones do not).
+set_property(GLOBAL PROPERTY TRESSEL_MODULES "")
 function(tressel_module name)
+  cmake_parse_arguments(M "" "" "DEPENDS;PRIVATE;LIBS;PRIVATE_LIBS" ${ARGN})
   file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/${name}/*.cpp)
   list(FILTER srcs EXCLUDE REGEX "_test\\.cpp$")
-  add_library(tressel_${name} STATIC ${srcs})
-  target_include_directories(tressel_${name} PUBLIC ${CMAKE_SOURCE_DIR}/src ${CMAKE_BINARY_DIR}/generated)
+  if(srcs)
+    add_library(tressel_${name} STATIC ${srcs})
+    target_include_directories(tressel_${name} PUBLIC ${CMAKE_SOURCE_DIR}/src ${CMAKE_BINARY_DIR}/generated)
+    list(TRANSFORM M_DEPENDS PREPEND tressel_ OUTPUT_VARIABLE public_targets)
+    list(TRANSFORM M_PRIVATE PREPEND tressel_ OUTPUT_VARIABLE private_targets)
+    target_link_libraries(tressel_${name} PUBLIC ${public_targets} ${M_LIBS} PRIVATE ${private_targets} ${M_PRIVATE_LIBS})
+  endif()
+  set_property(GLOBAL APPEND PROPERTY TRESSEL_MODULES ${name})
+  set_property(GLOBAL PROPERTY TRESSEL_DEPENDS_${name} "${M_DEPENDS}")
+  set_property(GLOBAL PROPERTY TRESSEL_PRIVATE_${name} "${M_PRIVATE}")
+  set_property(GLOBAL PROPERTY TRESSEL_LIBS_${name} ${M_LIBS} ${M_PRIVATE_LIBS})
 endfunction()
 
-tressel_module(core)
-target_link_libraries(tressel_core PUBLIC glm::glm)
-
-tressel_module(accel)
-target_link_libraries(tressel_accel PUBLIC tressel_core PRIVATE embree)
-
-tressel_module(head)
-target_link_libraries(tressel_head PUBLIC tressel_core PRIVATE tinyobjloader::tinyobjloader)
-
-tressel_module(scalp)
-target_link_libraries(tressel_scalp PUBLIC tressel_core tressel_accel tressel_head PRIVATE tinyobjloader::tinyobjloader)
-
-tressel_module(style)
-target_link_libraries(tressel_style PUBLIC tressel_core tressel_accel tressel_head tressel_scalp PRIVATE TBB::tbb)
-
-tressel_module(hair)
-target_link_libraries(tressel_hair PUBLIC tressel_core tressel_style)
-
-tressel_module(scene)
-target_link_libraries(tressel_scene PUBLIC tressel_core tressel_head tressel_scalp tressel_style tressel_hair PRIVATE nlohmann_json::nlohmann_json)
-
-tressel_module(render)
-target_link_libraries(tressel_render PUBLIC tressel_core tressel_accel tressel_hair tressel_scene PRIVATE TBB::tbb)
-
+tressel_module(core LIBS glm::glm)
+tressel_module(accel DEPENDS core PRIVATE_LIBS embree)
+tressel_module(head DEPENDS core PRIVATE_LIBS tinyobjloader::tinyobjloader)
+tressel_module(scalp DEPENDS core accel PRIVATE_LIBS tinyobjloader::tinyobjloader)
+tressel_module(style DEPENDS core accel scalp PRIVATE_LIBS TBB::tbb)
+tressel_module(hair DEPENDS core style)
+tressel_module(scene DEPENDS core head scalp style hair PRIVATE_LIBS nlohmann_json::nlohmann_json)
+tressel_module(render DEPENDS core accel hair scene PRIVATE_LIBS TBB::tbb)
 pkg_check_modules(EPOXY REQUIRED IMPORTED_TARGET epoxy)
-tressel_module(raster)
-target_link_libraries(tressel_raster PUBLIC tressel_core tressel_hair tressel_scene PRIVATE PkgConfig::EPOXY)
+tressel_module(raster DEPENDS core hair scene PRIVATE_LIBS PkgConfig::EPOXY)
+tressel_module(still DEPENDS core accel scene PRIVATE render raster hair)
+tressel_module(image DEPENDS core PRIVATE_LIBS PkgConfig::OIIO)
 
-tressel_module(still)
-target_link_libraries(tressel_still PUBLIC tressel_core tressel_accel tressel_scene PRIVATE tressel_render tressel_raster tressel_hair)
-
-tressel_module(image)
-target_link_libraries(tressel_image PUBLIC tressel_core PRIVATE PkgConfig::OIIO)
-
+# The command (src/cli, an executable rather than a library).
+tressel_module(cli PRIVATE still image scene PRIVATE_LIBS CLI11::CLI11 TBB::tbb)
 add_executable(tressel src/cli/main.cpp)
-target_link_libraries(tressel PRIVATE tressel_still tressel_render tressel_image tressel_scene CLI11::CLI11 TBB::tbb)
+target_link_libraries(tressel PRIVATE tressel_still tressel_image tressel_scene CLI11::CLI11 TBB::tbb)
+
+# The fence table: "module: allowed modules | external libraries", one line each.
+get_property(modules GLOBAL PROPERTY TRESSEL_MODULES)
+set(fences "")
+foreach(m ${modules})
+  get_property(pub GLOBAL PROPERTY TRESSEL_DEPENDS_${m})
+  get_property(priv GLOBAL PROPERTY TRESSEL_PRIVATE_${m})
+  get_property(libs GLOBAL PROPERTY TRESSEL_LIBS_${m})
+  set(allowed ${m} ${pub} ${priv})
+  set(queue ${pub} ${priv})
+  while(queue)
+    list(POP_FRONT queue d)
+    get_property(carried GLOBAL PROPERTY TRESSEL_DEPENDS_${d})
+    foreach(c ${carried})
+      if(NOT c IN_LIST allowed)
+        list(APPEND allowed ${c})
+        list(APPEND queue ${c})
+      endif()
+    endforeach()
+  endwhile()
+  list(REMOVE_DUPLICATES allowed)
+  list(JOIN allowed " " allowed_s)
+  list(JOIN pub " " pub_s)
+  list(JOIN priv " " priv_s)
+  list(JOIN libs " " libs_s)
+  string(APPEND fences "${m}: ${allowed_s} | ${pub_s} | ${priv_s} | ${libs_s}\n")
+endforeach()
+file(WRITE ${CMAKE_BINARY_DIR}/fences.txt "${fences}")
 
 add_executable(tressel_bench tools/bench/bench.cpp)
 target_link_libraries(tressel_bench PRIVATE tressel_render tressel_scene)

@@ -12,7 +12,7 @@ namespace tressel::hair {
 
 /// Strand sampling. Radii in world units (1 = 10 cm, so 0.0008 = 80 µm).
 struct HairParams {
-  int count = 40000;  ///< total hairs, shared among volumes by scalp area
+  int count = 40600;  ///< total hairs, shared among volumes by scalp area (the paper's count)
   float root_radius = 0.0009f;
   float tip_radius = 0.0003f;
 };

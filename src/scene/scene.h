@@ -1,9 +1,14 @@
 // The scene: every parameter of a still, as plain structs with defaults. The
-// JSON scene file mirrors these structs one to one (key = field name).
+// JSON scene file mirrors these structs one to one (key = field name). The
+// defaults are the built-in default scene's values (tests/unit/
+// scene_defaults_test.cpp checks every value default_scene_json() shows
+// against them); its lists (lights, groups, style operations) are its content.
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "hair/hair.h"
@@ -15,10 +20,10 @@ namespace tressel::scene {
 
 /// Pinhole camera. World units; fov_y in degrees.
 struct Camera {
-  Vec3 position{0, 0.2f, 7.5f};
-  Vec3 look_at{0, -0.1f, 0};
+  Vec3 position{2.6f, 1.2f, 6.9f};
+  Vec3 look_at{0, -0.15f, 0};
   Vec3 up{0, 1, 0};
-  float fov_y = 28.0f;
+  float fov_y = 29.0f;
 };
 
 enum class LightType { directional, point };
@@ -40,17 +45,17 @@ struct Light {
 /// color, specular ks ((T.L)(T.E) + sin(T,L) sin(T,E))^exponent times
 /// specular_color; opacity is the fraction of light one fibre blocks in shadows.
 struct KajiyaKay {
-  Vec3 color{0.30f, 0.17f, 0.08f};
-  Vec3 specular_color{1.0f, 0.92f, 0.82f};
-  float kd = 0.8f;
-  float ks = 0.25f;
-  float exponent = 40.0f;
-  float opacity = 0.5f;
+  Vec3 color{0.22f, 0.12f, 0.055f};
+  Vec3 specular_color{1.0f, 0.9f, 0.78f};
+  float kd = 0.85f;
+  float ks = 0.18f;
+  float exponent = 60.0f;
+  float opacity = 0.55f;
 };
 
 /// Lambertian skin.
 struct Skin {
-  Vec3 color{0.75f, 0.52f, 0.42f};
+  Vec3 color{0.62f, 0.43f, 0.35f};
 };
 
 struct Material {
@@ -90,8 +95,8 @@ struct RenderSettings {
   int threads = 0;             ///< 0 = all cores
   float filter_radius = 1.0f;  ///< tent filter radius in pixels
   bool shadows = true;
-  Vec3 background{0.06f, 0.065f, 0.075f};
-  Vec3 ambient{0.06f, 0.06f, 0.07f};
+  Vec3 background{0.05f, 0.055f, 0.065f};
+  Vec3 ambient{0.07f, 0.07f, 0.08f};
   float exposure = 1.0f;  ///< PNG preview only; the EXR stays scene-referred
   int curve_splits = 4;   ///< exact de Casteljau pieces per segment in the BVH (speed only)
   TexelSettings texel;

@@ -38,10 +38,9 @@ BezierChain model_curve(const Ellipse& e, const Vec3& dir, float length, float c
 
 /// Per-group settings. Lengths are arc lengths in world units (1 = 10 cm).
 struct GroupStyle {
-  float length = 1.6f;  ///< hair length
-  float length_variation =
-      0.0f;              ///< each edge curve's length varies by up to this fraction (seeded)
-  float density = 1.0f;  ///< hairs per scalp area, relative to the other groups
+  float length = 1.15f;            ///< hair length
+  float length_variation = 0.06f;  ///< each edge curve's length varies by up to this fraction
+  float density = 1.0f;            ///< hairs per scalp area, relative to the other groups
   Vec3 color{-1.0f};     ///< hair colour; negative: the material's
   /// Extra rotation of the four corner start directions, corners (0,0), (0,cols),
   /// (rows,0), (rows,cols): x = about the vertical (degrees, counter-clockwise
@@ -104,8 +103,8 @@ struct TipCurl {
 /// tips are uneven (moving tips back keeps the volumes from intersecting and
 /// the hair outside the head).
 struct Perturb {
-  float direction_deg = 0.0f;
-  float tip = 0.0f;
+  float direction_deg = 2.0f;
+  float tip = 0.25f;
 };
 
 struct StyleParams {

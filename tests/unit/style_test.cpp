@@ -27,7 +27,7 @@ scene::Scene plain() {
   sc.style.cuts.clear();
   sc.style.sideburns.clear();
   sc.style.tip_curls.clear();
-  sc.style.perturb = {};
+  sc.style.perturb = {0.0f, 0.0f};
   sc.hair.count = 8000;
   return sc;
 }

@@ -1,8 +1,11 @@
 #include "scene/model.h"
 
 #include <chrono>
+#include <sstream>
 
+#include "core/error.h"
 #include "hair/export.h"
+#include "scene/validate.h"
 
 namespace tressel::scene {
 
@@ -18,6 +21,7 @@ std::string resolve_path(const Scene& scene, const std::string& path) {
 }
 
 Model build_model(const Scene& scene, accel::Device& device, Stage stage) {
+  validate(scene);
   Model m;
   auto t0 = std::chrono::steady_clock::now();
   if (scene.head.source == HeadSource::procedural)
@@ -48,9 +52,20 @@ Model build_model(const Scene& scene, accel::Device& device, Stage stage) {
   m.scalp_seconds = since(t0);
   m.phases.push_back({"scalp", m.scalp_seconds});
   if (stage == Stage::scalp) return m;
+  std::vector<std::string> names;
+  for (const scalp::GroupArray& g : m.scalp.groups) names.push_back(g.name);
+  validate_style_names(scene, names);
 
   t0 = std::chrono::steady_clock::now();
-  m.styled = style::build(m.scalp, query, scene.style, scene.seed);
+  try {
+    m.styled = style::build(m.scalp, query, scene.style, scene.seed);
+  } catch (const InputError& e) {
+    // The style reports key paths; point at them in the scene file.
+    std::vector<std::string> problems;
+    std::string text = e.what(), line;
+    for (std::istringstream in(text); std::getline(in, line);) problems.push_back(line);
+    throw InputError(locate(scene, problems));
+  }
   m.style_seconds = since(t0);
   for (const style::PhaseTime& p : m.styled.phases)
     m.phases.push_back({"style: " + p.name, p.seconds});

@@ -573,6 +573,7 @@ void parse_into(Scene& s, const std::string& text, const std::string& name,
   ReadContext ctx;
   ctx.name = name;
   ctx.positions = json_value_positions(text);
+  s.positions = ctx.positions;
   {
     ObjectReader r(ctx, &root, "");
     r.seed("seed", s.seed);

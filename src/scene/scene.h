@@ -129,6 +129,9 @@ struct Scene {
   Output output;
 
   std::string source = "<built-in default>";  ///< where it came from, for messages
+  /// Where each value of the scene file starts (line, column), by key path
+  /// (JSON pointer), so that checks after parsing can locate their problems.
+  std::map<std::string, std::pair<int, int>> positions;
   std::string base_dir = ".";                 ///< relative paths resolve against this
 };
 

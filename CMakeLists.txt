@@ -103,6 +103,8 @@ file(WRITE ${CMAKE_BINARY_DIR}/fences.txt "${fences}")
 
 add_executable(tressel_bench tools/bench/bench.cpp)
 target_link_libraries(tressel_bench PRIVATE tressel_render tressel_scene)
+add_executable(tressel_model_bench tools/bench/model_bench.cpp)
+target_link_libraries(tressel_model_bench PRIVATE tressel_scene)
 add_executable(tressel_texel_bench tools/bench/texel_bench.cpp)
 target_link_libraries(tressel_texel_bench PRIVATE tressel_render tressel_scene)
 

@@ -30,17 +30,25 @@ namespace {
 constexpr int kGrid = 5, kSteps = 16;  // (u,v) grid and t samples of the interior check
 
 /// One volume's clearance check at one t: the 5x5 (u,v) samples' deficits in
-/// grid order. The centre and the four corners are measured first; a sample
-/// whose deficit their distances already bound below zero (distance is
-/// 1-Lipschitz, and the required clearance never exceeds `need`) cannot be the
-/// largest and is not measured. Unmeasured samples get their (negative) bound.
+/// grid order. The corners' distances come measured (each corner curve once,
+/// for all its volumes); the centre is measured next; a sample whose deficit
+/// their distances already bound below zero (distance is 1-Lipschitz, and the
+/// required clearance never exceeds `need`) cannot be the largest and is not
+/// measured. Unmeasured samples get their (negative) bound.
 struct Slice {
   std::array<Vec3, kGrid * kGrid> x, normal;
   std::array<float, kGrid * kGrid> deficit;
 };
 
+/// A corner curve's signed distance and head normal at t = k / kSteps, k = 1..kSteps.
+struct CurveSamples {
+  std::array<float, kSteps> sd;
+  std::array<Vec3, kSteps> normal;
+};
+
 void measure_slice(const accel::MeshQuery& head, float need, const std::array<Vec3, 4>& corner,
-                   const std::array<Vec3, 4>& root, Slice& s) {
+                   const std::array<Vec3, 4>& root, const std::array<const CurveSamples*, 4>& cs,
+                   int k, Slice& s) {
   std::array<Vec3, kGrid * kGrid> roots;
   for (int a = 0; a < kGrid; ++a)
     for (int b = 0; b < kGrid; ++b) {
@@ -50,27 +58,36 @@ void measure_slice(const accel::MeshQuery& head, float need, const std::array<Ve
       s.x[a * kGrid + b] = x;
       roots[a * kGrid + b] = r;
     }
-  auto exact = [&](int i) {  // returns the signed distance
+  // Anchors: the grid's corners (u,v) = (0,0), (1,0), (0,1), (1,1), where the
+  // sample is exactly the corner curve's, then the centre.
+  constexpr int kCentre = (kGrid / 2) * kGrid + kGrid / 2;
+  const int anchor[5] = {0, (kGrid - 1) * kGrid, kGrid - 1, kGrid * kGrid - 1, kCentre};
+  float anchor_sd[5];  // signed distance, or a lower bound on it (the centre, if not measured)
+  for (int c = 0; c < 4; ++c) {
+    const int i = anchor[c];
+    anchor_sd[c] = cs[c]->sd[k];
+    s.normal[i] = cs[c]->normal[k];
+    s.deficit[i] = required_clearance(need, s.x[i], roots[i]) - anchor_sd[c];
+  }
+  auto lower_bound = [&](int i, int anchors) {
+    float lower = -INFINITY;
+    for (int c = 0; c < anchors; ++c)
+      lower = std::max(lower, anchor_sd[c] - glm::length(s.x[i] - s.x[anchor[c]]));
+    return lower;
+  };
+  auto settle = [&](int i, float lower) {  // the bound if it suffices, else the measurement
+    if (need - lower < -kBoundSlack) {
+      s.deficit[i] = need - lower;
+      return lower;
+    }
     float sd = signed_distance(head, s.x[i], &s.normal[i]);
     s.deficit[i] = required_clearance(need, s.x[i], roots[i]) - sd;
     return sd;
   };
-  const int anchors[5] = {(kGrid / 2) * kGrid + kGrid / 2, 0, kGrid - 1, (kGrid - 1) * kGrid,
-                          kGrid * kGrid - 1};
-  float anchor_sd[5];
-  for (int k = 0; k < 5; ++k) anchor_sd[k] = exact(anchors[k]);
-  for (int i = 0; i < kGrid * kGrid; ++i) {
-    if (i == anchors[0] || i == anchors[1] || i == anchors[2] || i == anchors[3] ||
-        i == anchors[4])
-      continue;
-    float lower = -INFINITY;  // a lower bound on the signed distance at sample i
-    for (int k = 0; k < 5; ++k)
-      lower = std::max(lower, anchor_sd[k] - glm::length(s.x[i] - s.x[anchors[k]]));
-    if (need - lower < -kBoundSlack)
-      s.deficit[i] = need - lower;
-    else
-      exact(i);
-  }
+  anchor_sd[4] = settle(kCentre, lower_bound(kCentre, 4));
+  for (int i = 0; i < kGrid * kGrid; ++i)
+    if (i != anchor[0] && i != anchor[1] && i != anchor[2] && i != anchor[3] && i != kCentre)
+      settle(i, lower_bound(i, 5));
 }
 
 }  // namespace
@@ -78,18 +95,33 @@ void measure_slice(const accel::MeshQuery& head, float need, const std::array<Ve
 std::vector<Vec3> measure_pushes(const ClearanceCheck& check, const std::vector<BezierChain>& P,
                                  const std::vector<uint8_t>& active, std::vector<float>* margin) {
   const VolumeCorners& corners = check.corners;
+  // The corner curves' own samples, once per curve for all the volumes sharing it.
+  std::vector<uint32_t> slot(P.size(), UINT32_MAX);
+  std::vector<size_t> curves;
+  for (size_t q = 0; q < corners.size(); ++q)
+    if (active[q])
+      for (size_t idx : corners[q])
+        if (slot[idx] == UINT32_MAX) slot[idx] = uint32_t(curves.size()), curves.push_back(idx);
+  std::vector<CurveSamples> samples(curves.size());
+  tbb::parallel_for(size_t(0), curves.size(), [&](size_t j) {
+    for (int k = 1; k <= kSteps; ++k) {
+      const Vec3 x = P[curves[j]].eval(float(k) / kSteps);
+      samples[j].sd[k - 1] = signed_distance(check.head, x, &samples[j].normal[k - 1]);
+    }
+  });
   std::vector<Vec3> push(corners.size(), Vec3(0));
   tbb::parallel_for(size_t(0), corners.size(), [&](size_t q) {
     if (!active[q]) return;
     const auto& c = corners[q];
     std::array<Vec3, 4> root;
-    for (int i = 0; i < 4; ++i) root[i] = P[c[i]].points[0];
+    std::array<const CurveSamples*, 4> cs;
+    for (int i = 0; i < 4; ++i) root[i] = P[c[i]].points[0], cs[i] = &samples[slot[c[i]]];
     std::array<Slice, kSteps> slices;
     for (int k = 1; k <= kSteps; ++k) {
       float t = float(k) / kSteps;
       std::array<Vec3, 4> at;
       for (int i = 0; i < 4; ++i) at[i] = P[c[i]].eval(t);
-      measure_slice(check.head, check.need[q], at, root, slices[k - 1]);
+      measure_slice(check.head, check.need[q], at, root, cs, k - 1, slices[k - 1]);
     }
     // The largest deficit, first in (u, v, t) order.
     float worst = 0, largest = -INFINITY;

@@ -139,24 +139,33 @@ float deficit_growth(float clearance) {
 
 void keep_edge_clearance(const accel::MeshQuery& head, float clearance, BezierChain& c) {
   // Push every non-root control point out along the head normal at the sample
-  // with the largest deficit, until no sample has one. A push of length s moves
-  // each sample by at most s, so its deficit grows by at most deficit_growth * s:
-  // a sample whose bound stays below zero cannot be the largest and is not
-  // measured again (the result is the same as measuring every sample).
+  // with the largest deficit, until no sample has one. Only a sample that can
+  // have a deficit is measured (the result is the same as measuring all):
+  // - a push of length s moves each sample by at most s, so its deficit from
+  //   the previous round grows by at most deficit_growth * s;
+  // - distance is 1-Lipschitz, so the last sample measured in this round, at
+  //   signed distance d, bounds this one's from below by d - |x - x_last|.
   constexpr int kSamples = 32;
   std::array<float, kSamples + 1> bound;
   bound.fill(INFINITY);
   const float growth = deficit_growth(clearance);
   for (int iter = 0; iter < 16; ++iter) {
     float worst = 0;
-    Vec3 push(0);
+    Vec3 push(0), last(0);
+    float last_sd = -INFINITY;
     for (int k = 1; k <= kSamples; ++k) {
-      if (bound[k] < -kBoundSlack) continue;
       float t = float(k) / kSamples;
+      const Vec3 x = c.eval(t);
+      const float req = required_clearance(clearance, x, c.points[0]);
+      const float from_last = req - (last_sd - glm::length(x - last));
+      if (std::min(bound[k], from_last) < -kBoundSlack) {
+        bound[k] = std::min(bound[k], from_last);
+        continue;
+      }
       Vec3 n;
-      float deficit = required_clearance(clearance, c.eval(t), c.points[0]) -
-                      signed_distance(head, c.eval(t), &n);
-      bound[k] = deficit;
+      const float sd = signed_distance(head, x, &n);
+      const float deficit = req - sd;
+      bound[k] = deficit, last = x, last_sd = sd;
       if (deficit > worst) worst = deficit, push = n;
     }
     if (worst <= 0) break;

@@ -291,3 +291,22 @@ TEST(StylePhases, BuildTimesEveryPhase) {
                                              "edge curves", "volumes", "clearance",
                                              "cuts and curls"}));
 }
+
+TEST(StylePhases, ModelTimesHeadScalpEveryStylePhaseAndHair) {
+  accel::Device device;
+  scene::Scene sc = scene::default_scene();
+  sc.hair.count = 1000;
+  scene::Model m = scene::build_model(sc, device);
+  std::vector<std::string> names;
+  double sum = 0;
+  for (const auto& p : m.phases) {
+    names.push_back(p.name);
+    sum += p.seconds;
+  }
+  ASSERT_EQ(names.size(), 2 + m.styled.phases.size() + 1);
+  EXPECT_EQ(names.front(), "head");
+  EXPECT_EQ(names[1], "scalp");
+  EXPECT_EQ(names[2], "style: ellipse");
+  EXPECT_EQ(names.back(), "hair");
+  EXPECT_NEAR(sum, m.total_seconds(), 1e-3 + 0.05 * m.total_seconds());
+}

@@ -9,15 +9,16 @@ GroupPlan resolve_groups(const scalp::Scalp& scalp, const StyleParams& params) {
   const size_t G = groups.size();
   GroupPlan plan;
   for (size_t g = 0; g < G; ++g) plan.index[groups[g].name] = g;
-  std::vector<std::string> problems;
+  // scene::validate_style_names reports unknown names to the user, at their
+  // place in the scene file, before the style runs: here one is a programmer's error.
   auto lookup = [&](const std::string& what, const std::string& name) -> long {
     auto it = plan.index.find(name);
-    if (it != plan.index.end()) return long(it->second);
     std::string list;
     for (const auto& gr : groups) list += (list.empty() ? "" : ", ") + gr.name;
-    problems.push_back("style: " + what + " names group '" + name +
-                       "', which does not exist (groups: " + list + ")");
-    return -1;
+    TRESSEL_CHECK(it != plan.index.end(), "style: " << what << " names group '" << name
+                                                    << "', which does not exist (groups: "
+                                                    << list << ")");
+    return long(it->second);
   };
   for (const auto& [name, gs] : params.groups) lookup("/style/groups", name);
   plan.style.assign(G, params.base);
@@ -49,7 +50,6 @@ GroupPlan resolve_groups(const scalp::Scalp& scalp, const StyleParams& params) {
     lookup("/style/lifts/" + std::to_string(k) + "/left", params.lifts[k].left);
     lookup("/style/lifts/" + std::to_string(k) + "/right", params.lifts[k].right);
   }
-  if (!problems.empty()) throw InputError(problems);
   return plan;
 }
 

@@ -31,8 +31,9 @@ struct GroupPlan {
   std::vector<std::vector<uint8_t>> in_cut;  ///< per cut, per group: 1 if the cut applies
 };
 
-/// Resolves every group name the operations use. Throws InputError listing the
-/// groups for each unknown name.
+/// Resolves every group name the operations use. An unknown name is a
+/// programmer's error (TRESSEL_CHECK): scene::validate_style_names reports them
+/// to the user first.
 GroupPlan resolve_groups(const scalp::Scalp& scalp, const StyleParams& params);
 
 // --- directions (directions.cpp): METHOD §3 Fig. 3 and the §4 operations on them

@@ -155,8 +155,9 @@ struct Styled {
   std::vector<PhaseTime> phases;
 };
 
-/// Styles every group (METHOD §3-§4). Throws InputError for operations that
-/// name unknown groups, groups that share no line, and cuts no hair reaches.
+/// Styles every group (METHOD §3-§4). Throws InputError for groups that share
+/// no line and cuts no hair reaches (problems only the geometry shows); the
+/// group names must exist (scene::validate_style_names checks them first).
 Styled build(const scalp::Scalp& scalp, const accel::MeshQuery& head, const StyleParams& params,
              uint64_t seed);
 

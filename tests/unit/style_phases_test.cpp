@@ -7,6 +7,7 @@
 #include "core/error.h"
 #include "core/volume.h"
 #include "scene/model.h"
+#include "scene/validate.h"
 #include "style/phases.h"
 
 using namespace tressel;
@@ -66,13 +67,25 @@ TEST(StylePhases, NamesResolveAndUnknownOnesListTheGroups) {
   p.whorls.push_back({{"no_such_group"}, 1.0f});
   try {
     resolve_groups(f.scalp(), p);
+    FAIL() << "an unknown group must fail the check";
+  } catch (const std::logic_error& e) {
+    std::string msg = e.what();
+    EXPECT_NE(msg.find("'no_such_group'"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("crown_left"), std::string::npos) << "lists the groups: " << msg;
+  }
+  // Users get the same finding located, from scene::validate_style_names.
+  scene::Scene sc = f.sc;
+  sc.style = p;
+  std::vector<std::string> names;
+  for (const auto& g : f.scalp().groups) names.push_back(g.name);
+  try {
+    scene::validate_style_names(sc, names);
     FAIL() << "an unknown group must be an error";
   } catch (const InputError& e) {
     std::string msg = e.what();
-    EXPECT_NE(msg.find("/style/whorls/" + std::to_string(p.whorls.size() - 1)), std::string::npos)
+    EXPECT_NE(msg.find("/style/whorls/" + std::to_string(p.whorls.size() - 1) + "/groups/0"),
+              std::string::npos)
         << msg;
-    EXPECT_NE(msg.find("'no_such_group'"), std::string::npos) << msg;
-    EXPECT_NE(msg.find("crown_left"), std::string::npos) << "lists the groups: " << msg;
   }
 }
 

@@ -30,7 +30,7 @@ pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
 
 configure_file(src/core/version.h.in ${CMAKE_BINARY_DIR}/generated/tressel/version.h)
 
-# One library per src/ folder. tressel_module(name [DEPENDS modules...]
+# One library per src/ folder. tressel_module(name [NO_LIBRARY] [DEPENDS modules...]
 # [PRIVATE modules...] [LIBS targets...] [PRIVATE_LIBS targets...]) states who
 # may depend on whom; the same declarations are written to
 # ${CMAKE_BINARY_DIR}/fences.txt, which the fence test checks every #include in
@@ -39,10 +39,10 @@ configure_file(src/core/version.h.in ${CMAKE_BINARY_DIR}/generated/tressel/versi
 # those name under DEPENDS (public dependencies carry over, private ones do not).
 set_property(GLOBAL PROPERTY TRESSEL_MODULES "")
 function(tressel_module name)
-  cmake_parse_arguments(M "" "" "DEPENDS;PRIVATE;LIBS;PRIVATE_LIBS" ${ARGN})
+  cmake_parse_arguments(M "NO_LIBRARY" "" "DEPENDS;PRIVATE;LIBS;PRIVATE_LIBS" ${ARGN})
   file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/${name}/*.cpp)
   list(FILTER srcs EXCLUDE REGEX "_test\\.cpp$")
-  if(srcs)
+  if(srcs AND NOT M_NO_LIBRARY)
     add_library(tressel_${name} STATIC ${srcs})
     target_include_directories(tressel_${name} PUBLIC ${CMAKE_SOURCE_DIR}/src ${CMAKE_BINARY_DIR}/generated)
     list(TRANSFORM M_DEPENDS PREPEND tressel_ OUTPUT_VARIABLE public_targets)
@@ -69,7 +69,8 @@ tressel_module(still DEPENDS core accel scene PRIVATE render raster hair)
 tressel_module(image DEPENDS core PRIVATE_LIBS PkgConfig::OIIO)
 
 # The command (src/cli, an executable rather than a library).
-tressel_module(cli PRIVATE still image scene PRIVATE_LIBS CLI11::CLI11 TBB::tbb)
+# NO_LIBRARY: only its fences; the executable below links what it declares.
+tressel_module(cli NO_LIBRARY PRIVATE still image scene PRIVATE_LIBS CLI11::CLI11 TBB::tbb)
 add_executable(tressel src/cli/main.cpp)
 target_link_libraries(tressel PRIVATE tressel_still tressel_image tressel_scene CLI11::CLI11 TBB::tbb)
 

@@ -38,10 +38,9 @@ BezierChain model_curve(const Ellipse& e, const Vec3& dir, float length, float c
 
 /// Per-group settings. Lengths are arc lengths in world units (1 = 10 cm).
 struct GroupStyle {
-  float length = 1.6f;  ///< hair length
-  float length_variation =
-      0.0f;              ///< each edge curve's length varies by up to this fraction (seeded)
-  float density = 1.0f;  ///< hairs per scalp area, relative to the other groups
+  float length = 1.15f;            ///< hair length
+  float length_variation = 0.06f;  ///< each edge curve's length varies by up to this fraction
+  float density = 1.0f;            ///< hairs per scalp area, relative to the other groups
   Vec3 color{-1.0f};     ///< hair colour; negative: the material's
   /// Extra rotation of the four corner start directions, corners (0,0), (0,cols),
   /// (rows,0), (rows,cols): x = about the vertical (degrees, counter-clockwise
@@ -104,8 +103,8 @@ struct TipCurl {
 /// tips are uneven (moving tips back keeps the volumes from intersecting and
 /// the hair outside the head).
 struct Perturb {
-  float direction_deg = 0.0f;
-  float tip = 0.0f;
+  float direction_deg = 2.0f;
+  float tip = 0.25f;
 };
 
 struct StyleParams {
@@ -121,6 +120,12 @@ struct StyleParams {
   std::vector<Sideburns> sideburns;
   std::vector<TipCurl> tip_curls;
   Perturb perturb;
+};
+
+/// The time one modeling phase took, for stats and benchmarks.
+struct PhaseTime {
+  std::string name;
+  double seconds = 0;
 };
 
 /// One curly volume per hair quad, with where it came from.
@@ -146,10 +151,13 @@ struct Styled {
   /// Quads whose corners diverged so far (> 45 degrees) that they were given
   /// curves of their own, combed along their centre (a whorl was needed there).
   size_t own_curve_quads = 0;
+  /// The phases of build, in order, with the time each took.
+  std::vector<PhaseTime> phases;
 };
 
-/// Styles every group (METHOD §3-§4). Throws InputError for operations that
-/// name unknown groups, groups that share no line, and cuts no hair reaches.
+/// Styles every group (METHOD §3-§4). Throws InputError for groups that share
+/// no line and cuts no hair reaches (problems only the geometry shows); the
+/// group names must exist (scene::validate_style_names checks them first).
 Styled build(const scalp::Scalp& scalp, const accel::MeshQuery& head, const StyleParams& params,
              uint64_t seed);
 

@@ -621,23 +621,23 @@ TexelIntegrator::Radiance TexelIntegrator::march_sample(const Vec3& eye, const V
 }
 
 float camera_cone(const scene::Scene& sc) {
-  // Samples lie within filter_radius pixels of the centre in x and y: within sqrt(2)
-  // times that in angle; 1.5 for slack, and the pixel's own half width.
+  // Samples lie within filter_radius pixels of the pixel's centre in x and y (the tent
+  // filter's support), so within sqrt(2) times that of the centre ray in angle; a pixel
+  // subtends at most pixel_angle (at the image centre). 2% slack for rounding.
   const float pixel_angle =
       2.0f * std::tan(radians(sc.camera.fov_y) * 0.5f) / float(sc.render.height);
-  return pixel_angle * (1.5f * sc.render.filter_radius + 0.75f);
+  return pixel_angle * (1.02f * std::sqrt(2.0f) * sc.render.filter_radius + 1e-3f);
 }
 
 float camera_margin(const scene::Scene& sc, const hair::TexelSet& ts) {
-  float far = 0;
-  for (const Bounds3& b : ts.bounds)
-    for (int c = 0; c < 8; ++c) {
-      const Vec3 p(c & 1 ? b.hi.x : b.lo.x, c & 2 ? b.hi.y : b.lo.y, c & 4 ? b.hi.z : b.lo.z);
-      far = std::max(far, glm::length(p - sc.camera.position));
-    }
-  // The gather grows a box by cone x (distance to its centre + half its diagonal),
-  // which stays under cone x the farthest corner's distance, and twice that for slack.
-  return 2.0f * camera_cone(sc) * far;
+  // The cone gather grows a box by cone x (distance from the eye to its centre + half
+  // its diagonal); the BVH's boxes must be grown by the largest such amount.
+  float grow = 0;
+  for (const Bounds3& b : ts.bounds) {
+    const Vec3 half = 0.5f * (b.hi - b.lo);
+    grow = std::max(grow, glm::length(b.lo + half - sc.camera.position) + glm::length(half));
+  }
+  return 1.01f * camera_cone(sc) * grow;
 }
 
 Image TexelIntegrator::render(RenderStats* stats, bool progress_enabled) const {

@@ -15,6 +15,11 @@ using DVec3 = glm::dvec3;
 
 constexpr float kPi = 3.14159265358979323846f;
 
+/// The sanity bound on every coordinate that reaches the ray tracer (world
+/// units, 1 = 10 cm, so 10 km): readers reject anything beyond it, with its
+/// location, so Embree never sees a box it cannot handle.
+constexpr float kMaxCoordinate = 1e5f;
+
 inline float radians(float deg) {
   return deg * (kPi / 180.0f);
 }
@@ -42,6 +47,12 @@ struct Bounds3 {
            glm::all(glm::lessThanEqual(p, hi + eps));
   }
 };
+
+/// True if every coordinate of p is finite and within kMaxCoordinate.
+inline bool within_coordinate_bound(const Vec3& p) {
+  return std::fabs(p.x) <= kMaxCoordinate && std::fabs(p.y) <= kMaxCoordinate &&
+         std::fabs(p.z) <= kMaxCoordinate;
+}
 
 /// Sine of the angle between two unit vectors, sqrt(1 - cos^2), never NaN.
 inline float sin_between(const Vec3& a, const Vec3& b) {

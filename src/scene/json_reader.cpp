@@ -1,7 +1,12 @@
 #include "scene/json_reader.h"
 
+#include <cctype>
 #include <cmath>
+#include <cstdlib>
+#include <cstring>
 #include <sstream>
+
+#include "core/error.h"
 
 namespace tressel::scene {
 
@@ -12,10 +17,10 @@ namespace {
 class PositionScanner {
  public:
   explicit PositionScanner(const std::string& s) : s_(s) {}
-  std::map<std::string, std::pair<int, int>> run() {
+  JsonScan run() {
     skip();
-    if (i_ < s_.size()) value("");
-    return out_;
+    if (i_ < s_.size()) value("", 0);
+    return std::move(out_);
   }
 
  private:
@@ -65,20 +70,41 @@ class PositionScanner {
       r += c == '~' ? std::string("~0") : c == '/' ? std::string("~1") : std::string(1, c);
     return r;
   }
-  void value(const std::string& path) {
-    out_[path] = {line_, col_};
-    if (i_ >= s_.size()) return;
+  std::string at(std::pair<int, int> p) const {
+    return std::to_string(p.first) + ":" + std::to_string(p.second);
+  }
+  /// Records the value starting here; returns false once the scan must stop
+  /// (nesting too deep: nothing after it is read, so the recursion is bounded).
+  bool value(const std::string& path, int depth) {
+    const std::pair<int, int> here{line_, col_};
+    out_.positions[path] = here;
+    if (i_ >= s_.size()) return true;
     char c = s_[i_];
+    if ((c == '{' || c == '[') && depth >= kMaxJsonDepth) {
+      out_.too_deep = true;
+      out_.problems.push_back({path, here,
+                               "nesting deeper than " + std::to_string(kMaxJsonDepth) +
+                                   " levels (the limit for a scene file)"});
+      return false;
+    }
     if (c == '{') {
       advance();
       skip();
+      std::map<std::string, std::pair<int, int>> keys;  // this object's keys, where each starts
       while (i_ < s_.size() && s_[i_] != '}') {
-        if (s_[i_] != '"') return;
+        if (s_[i_] != '"') return true;
+        const std::pair<int, int> key_at{line_, col_};
         std::string key = read_string();
+        const std::string child = path + "/" + escape(key);
+        auto [it, fresh] = keys.emplace(key, key_at);
+        if (!fresh)
+          out_.problems.push_back({child, key_at,
+                                   "duplicate key (also at " + at(it->second) +
+                                       "; a key may be given once)"});
         skip();
         if (i_ < s_.size() && s_[i_] == ':') advance();
         skip();
-        value(path + "/" + escape(key));
+        if (!value(child, depth + 1)) return false;
         skip();
         if (i_ < s_.size() && s_[i_] == ',') advance(), skip();
       }
@@ -88,7 +114,7 @@ class PositionScanner {
       skip();
       int idx = 0;
       while (i_ < s_.size() && s_[i_] != ']') {
-        value(path + "/" + std::to_string(idx++));
+        if (!value(path + "/" + std::to_string(idx++), depth + 1)) return false;
         skip();
         if (i_ < s_.size() && s_[i_] == ',') advance(), skip();
       }
@@ -96,14 +122,28 @@ class PositionScanner {
     } else if (c == '"') {
       read_string();
     } else {
+      const size_t b = i_;
       while (i_ < s_.size() && !std::strchr(",}] \t\r\n/", s_[i_])) advance();
+      // Nothing read: this is not JSON (the scan now runs before the parser,
+      // which reports it); stopping here keeps the loops above from spinning.
+      if (i_ == b) return false;
+      const std::string tok = s_.substr(b, i_ - b);
+      if (!tok.empty() && (tok[0] == '-' || std::isdigit((unsigned char)tok[0]))) {
+        // nlohmann::json rejects these with a bare "number overflow": locate them.
+        double x = std::strtod(tok.c_str(), nullptr);
+        if (std::isinf(x))
+          out_.problems.push_back(
+              {path, here, "must be a finite number, within the range of a double (got " + tok +
+                               ")"});
+      }
     }
+    return true;
   }
 
   const std::string& s_;
   size_t i_ = 0;
   int line_ = 1, col_ = 1;
-  std::map<std::string, std::pair<int, int>> out_;
+  JsonScan out_;
 };
 
 std::string fmt_range(float lo, float hi, bool open_lo) {
@@ -114,8 +154,44 @@ std::string fmt_range(float lo, float hi, bool open_lo) {
 
 }  // namespace
 
-std::map<std::string, std::pair<int, int>> json_value_positions(const std::string& text) {
+JsonScan scan_json(const std::string& text) {
   return PositionScanner(text).run();
+}
+
+std::map<std::string, std::pair<int, int>> json_value_positions(const std::string& text) {
+  return scan_json(text).positions;
+}
+
+json parse_json(const std::string& text, ReadContext& ctx) {
+  JsonScan scan = scan_json(text);
+  auto located = [&]() {
+    std::vector<std::string> problems;
+    for (const auto& p : scan.problems)
+      problems.push_back(ctx.name + ":" + std::to_string(p.at.first) + ":" +
+                         std::to_string(p.at.second) + ": " + (p.path.empty() ? "/" : p.path) +
+                         ": " + p.what);
+    return InputError(problems);
+  };
+  // The scan stopped at the first value nested too deep; the JSON parser is
+  // not asked to build (and later destroy, recursively) such a tree.
+  if (scan.too_deep) throw located();
+  json root;
+  try {
+    root = json::parse(text, nullptr, true, /*ignore_comments=*/true);
+  } catch (const json::parse_error& e) {
+    // e.what() is "[json.exception.parse_error.101] parse error at line L, column C: ..."
+    std::string msg = e.what();
+    auto pos = msg.find("] ");
+    throw InputError(ctx.name + ": " + (pos == std::string::npos ? msg : msg.substr(pos + 2)));
+  } catch (const json::exception& e) {
+    if (!scan.problems.empty()) throw located();
+    std::string msg = e.what();
+    auto pos = msg.find("] ");
+    throw InputError(ctx.name + ": " + (pos == std::string::npos ? msg : msg.substr(pos + 2)));
+  }
+  if (!scan.problems.empty()) throw located();
+  ctx.positions = std::move(scan.positions);
+  return root;
 }
 
 std::string ReadContext::where(const std::string& path) const {
@@ -177,6 +253,13 @@ void ObjectReader::number(const char* key, float& out, float lo, float hi, bool 
 void ObjectReader::integer(const char* key, int& out, int lo, int hi) {
   const json* v = take(key);
   if (!v) return;
+  if (v->is_number_float() && std::isfinite(v->get<double>()) &&
+      std::fabs(v->get<double>()) >= 9.2e18) {
+    // An integer too large for 64 bits (2^64) reaches here as a double.
+    ctx_.problem(child_path(key), "must be an integer in [" + std::to_string(lo) + ", " +
+                                      std::to_string(hi) + "] (got " + v->dump() + ")");
+    return;
+  }
   if (!v->is_number_integer()) {
     ctx_.problem(child_path(key), "must be an integer (got " + v->dump() + ")");
     return;

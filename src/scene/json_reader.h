@@ -16,8 +16,37 @@ namespace tressel::scene {
 
 using nlohmann::json;
 
+/// The deepest nesting of arrays and objects a scene file may have (a scene
+/// needs about 6); deeper input is an error, not a stack overflow.
+constexpr int kMaxJsonDepth = 64;
+
+/// What a scan of a JSON text finds besides the values: problems nlohmann::json
+/// does not report, or reports without a location.
+struct JsonScan {
+  struct Problem {
+    std::string path;
+    std::pair<int, int> at;  ///< line, column (1-based)
+    std::string what;
+  };
+  std::map<std::string, std::pair<int, int>> positions;  ///< of every value, by JSON pointer
+  std::vector<Problem> problems;  ///< nesting too deep, duplicate keys, numbers beyond a double
+  bool too_deep = false;          ///< the scan stopped there
+};
+
+/// Scans a JSON text (with // and /* */ comments) without building it. Its
+/// recursion is bounded by kMaxJsonDepth.
+JsonScan scan_json(const std::string& text);
+
 /// Line and column (1-based) of every value in a JSON text, by JSON pointer.
 std::map<std::string, std::pair<int, int>> json_value_positions(const std::string& text);
+
+struct ReadContext;
+
+/// Parses a JSON text with comments, after scan_json: nesting deeper than
+/// kMaxJsonDepth, a duplicate key (naming both places) and a number beyond a
+/// double are errors with file:line:col and key path; a syntax error names
+/// its line and column. Fills ctx.positions. Throws InputError.
+json parse_json(const std::string& text, ReadContext& ctx);
 
 struct ReadContext {
   std::string name;
@@ -41,7 +70,8 @@ class ObjectReader {
   void integer(const char* key, int& out, int lo, int hi);
   void seed(const char* key, uint64_t& out);
   void boolean(const char* key, bool& out);
-  void vec3(const char* key, Vec3& out, float lo = -1e30f, float hi = 1e30f);
+  /// Positions and directions default to the coordinate bound (kMaxCoordinate).
+  void vec3(const char* key, Vec3& out, float lo = -kMaxCoordinate, float hi = kMaxCoordinate);
   void string(const char* key, std::string& out);
   template <class E>
   void enumeration(const char* key, E& out, const std::vector<std::string>& names) {

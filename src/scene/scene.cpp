@@ -561,18 +561,9 @@ namespace {
 /// Parses `text` over `s`: keys that are present replace the values in `s`.
 void parse_into(Scene& s, const std::string& text, const std::string& name,
                 const std::string& base_dir) {
-  json root;
-  try {
-    root = json::parse(text, nullptr, true, /*ignore_comments=*/true);
-  } catch (const json::parse_error& e) {
-    // e.what() is "[json.exception.parse_error.101] parse error at line L, column C: ..."
-    std::string msg = e.what();
-    auto pos = msg.find("] ");
-    throw InputError(name + ": " + (pos == std::string::npos ? msg : msg.substr(pos + 2)));
-  }
   ReadContext ctx;
   ctx.name = name;
-  ctx.positions = json_value_positions(text);
+  json root = parse_json(text, ctx);
   {
     ObjectReader r(ctx, &root, "");
     r.seed("seed", s.seed);
@@ -612,6 +603,10 @@ void parse_into(Scene& s, const std::string& text, const std::string& name,
       o.string("path", s.output.path);
       o.boolean("preview", s.output.preview);
       if (o.ok() && s.output.path.empty()) ctx.problem("/output/path", "must not be empty");
+      const std::string base = s.output.path.substr(s.output.path.find_last_of('/') + 1);
+      if (o.ok() && (base == ".exr" || (!s.output.path.empty() && base.empty())))
+        ctx.problem("/output/path",
+                    "needs a file name before .exr (got \"" + s.output.path + "\")");
     }
   }
   if (!ctx.problems.empty()) throw InputError(ctx.problems);

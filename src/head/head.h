@@ -27,8 +27,16 @@ struct MeshTransform {
   Vec3 translation{0};
 };
 
+/// Checks an OBJ text line by line before tinyobjloader reads it (it reads a
+/// malformed number as 0 and an index out of range without a word): no NUL
+/// byte; every `v` has 3 finite coordinates within kMaxCoordinate; every
+/// index of `f`, `l` and `p` names an existing vertex. Throws InputError
+/// "file:line:col: reason".
+void check_obj_text(const std::string& path, const std::string& text);
+
 /// Loads an OBJ (quads and n-gons triangulated) and applies `xf`. Bad files throw
-/// InputError with "file:line: reason".
+/// InputError with "file:line:col: reason"; a vertex that `xf` moves beyond
+/// kMaxCoordinate is an error too.
 TriMesh load_obj(const std::string& path, const MeshTransform& xf = {});
 
 }  // namespace tressel::head

@@ -1,10 +1,15 @@
 #include <tiny_obj_loader.h>
 
+#include <algorithm>
+#include <cctype>
+#include <cerrno>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <regex>
 #include <sstream>
 
+#include "core/atomic_file.h"
 #include "core/error.h"
 #include "head/head.h"
 
@@ -12,13 +17,27 @@ namespace tressel::head {
 
 namespace {
 
-/// tinyobjloader reads a malformed number as 0 and an out-of-range face index
-/// without a word; check vertex and face lines first so such files fail with
-/// their line.
-void check_lines(const std::string& path, const std::string& text) {
-  auto fail = [&](int lineno, const std::string& what) {
-    throw InputError(path + ":" + std::to_string(lineno) + ": " + what);
+std::string format_number(double x) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", x);
+  return buf;
+}
+
+}  // namespace
+
+void check_obj_text(const std::string& path, const std::string& text) {
+  auto fail = [&](long lineno, size_t col, const std::string& what) {
+    throw InputError(path + ":" + std::to_string(lineno) + ":" + std::to_string(col) + ": " +
+                     what);
   };
+  // A NUL byte makes the C parsers below and tinyobjloader stop early and
+  // read a different line than the one in the file.
+  if (auto nul = text.find('\0'); nul != std::string::npos) {
+    long lineno = 1 + long(std::count(text.begin(), text.begin() + long(nul), '\n'));
+    size_t bol = text.rfind('\n', nul);
+    fail(lineno, nul - (bol == std::string::npos ? 0 : bol + 1) + 1,
+         "NUL byte (an OBJ file is text)");
+  }
   long vertices_total = 0;
   {
     std::istringstream in(text);
@@ -29,58 +48,73 @@ void check_lines(const std::string& path, const std::string& text) {
   }
   std::istringstream in(text);
   std::string line;
-  int lineno = 0;
+  long lineno = 0;
   long vertices = 0;
   while (std::getline(in, line)) {
     ++lineno;
     if (line.size() < 2 || (line[1] != ' ' && line[1] != '\t')) continue;
-    std::istringstream ss(line.substr(2));
-    std::string tok;
-    int n = 0;
-    if (line[0] == 'v') {
-      while (ss >> tok) {
+    const char kind = line[0];
+    if (kind != 'v' && kind != 'f' && kind != 'p' && kind != 'l') continue;
+    // Tokens with their columns (1-based).
+    std::vector<std::pair<std::string, size_t>> tokens;
+    for (size_t i = 1; i < line.size();) {
+      while (i < line.size() && std::isspace((unsigned char)line[i])) ++i;
+      size_t b = i;
+      while (i < line.size() && !std::isspace((unsigned char)line[i])) ++i;
+      if (i > b) tokens.push_back({line.substr(b, i - b), b + 1});
+    }
+    if (kind == 'v') {
+      int n = 0;
+      for (const auto& [tok, col] : tokens) {
         char* end = nullptr;
         double x = std::strtod(tok.c_str(), &end);
         if (end == tok.c_str() || *end != '\0' || !std::isfinite(x))
-          fail(lineno, "vertex coordinate '" + tok + "' is not a finite number");
+          fail(lineno, col, "vertex coordinate '" + tok + "' is not a finite number");
+        if (n < 3 && std::fabs(x) > kMaxCoordinate)
+          fail(lineno, col,
+               "vertex coordinate " + tok + " is beyond the coordinate bound (|x| <= " +
+                   format_number(kMaxCoordinate) + ")");
         ++n;
       }
-      if (n < 3) fail(lineno, "vertex needs 3 coordinates (got " + std::to_string(n) + ")");
+      if (n < 3) fail(lineno, 1, "vertex needs 3 coordinates (got " + std::to_string(n) + ")");
       ++vertices;
-    } else if (line[0] == 'f') {
-      while (ss >> tok) {
+    } else {
+      const char* what = kind == 'f' ? "face" : kind == 'p' ? "point" : "line";
+      for (const auto& [tok, col] : tokens) {
         std::string first = tok.substr(0, tok.find('/'));
         char* end = nullptr;
+        errno = 0;
         long idx = std::strtol(first.c_str(), &end, 10);
-        if (first.empty() || *end != '\0' || idx == 0)
-          fail(lineno, "face index '" + tok + "' is not a vertex number");
+        if (first.empty() || *end != '\0' || idx == 0 || errno == ERANGE)
+          fail(lineno, col,
+               std::string(what) + " index '" + tok + "' is not a vertex number (1.." +
+                   std::to_string(vertices_total) + ", or negative: relative to the last)");
         long resolved =
             idx > 0 ? idx : vertices + idx + 1;  // negative: relative to the vertices so far
         if (resolved < 1 || resolved > vertices_total)
-          fail(lineno, "face uses vertex " + std::to_string(idx) + ", but the file has " +
-                           std::to_string(vertices_total) + " vertices");
-        ++n;
+          fail(lineno, col,
+               std::string(what) + " uses vertex " + std::to_string(idx) + ", but the file has " +
+                   std::to_string(vertices_total) + " vertices");
       }
-      if (n < 3) fail(lineno, "face needs at least 3 vertices (got " + std::to_string(n) + ")");
+      const size_t need = kind == 'f' ? 3 : kind == 'l' ? 2 : 1;
+      if (tokens.size() < need)
+        fail(lineno, 1,
+             std::string(what) + " needs at least " + std::to_string(need) + " vertices (got " +
+                 std::to_string(tokens.size()) + ")");
     }
   }
 }
 
-}  // namespace
-
 TriMesh load_obj(const std::string& path, const MeshTransform& xf) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path + ": cannot open OBJ file");
-  std::stringstream text;
-  text << in.rdbuf();
-  check_lines(path, text.str());
+  const std::string text = read_input_file(path, "OBJ file");
+  check_obj_text(path, text);
   tinyobj::ObjReaderConfig config;
   config.triangulate = true;
   config.vertex_color = false;
   config.mtl_search_path = "";
   tinyobj::ObjReader reader;
   // Materials are irrelevant for a head: parse from a string so mtllib lines are ignored.
-  if (!reader.ParseFromString(text.str(), "", config)) {
+  if (!reader.ParseFromString(text, "", config)) {
     std::string err = reader.Error();
     // tinyobjloader writes "... (line N.)": turn it into file:N: reason.
     std::smatch m;
@@ -94,7 +128,13 @@ TriMesh load_obj(const std::string& path, const MeshTransform& xf) {
   Mat3 rot = rotation_xyz_degrees(xf.rotation_deg);
   for (size_t i = 0; i + 2 < attrib.vertices.size(); i += 3) {
     Vec3 p(attrib.vertices[i], attrib.vertices[i + 1], attrib.vertices[i + 2]);
-    mesh.positions.push_back(xf.translation + rot * (p * xf.scale));
+    Vec3 q = xf.translation + rot * (p * xf.scale);
+    if (!within_coordinate_bound(q))
+      throw InputError(path + ": vertex " + std::to_string(i / 3 + 1) + " (" +
+                       format_number(p.x) + " " + format_number(p.y) + " " + format_number(p.z) +
+                       ") lies beyond the coordinate bound (|x| <= " +
+                       format_number(kMaxCoordinate) + ") after /head/transform");
+    mesh.positions.push_back(q);
   }
   for (const auto& shape : reader.GetShapes()) {
     const auto& idx = shape.mesh.indices;

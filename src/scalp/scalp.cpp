@@ -14,6 +14,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "head/head.h"
 
 namespace tressel::scalp {
 
@@ -157,14 +158,14 @@ struct ObjScalp {
 };
 
 ObjScalp read_scalp_obj(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path + ": cannot open scalp OBJ");
-  std::stringstream text;
-  text << in.rdbuf();
+  const std::string text = read_input_file(path, "scalp OBJ");
+  // Indices, coordinates (finite, within kMaxCoordinate) and NUL bytes, each
+  // located: tinyobjloader accepts a point index past the vertices silently.
+  head::check_obj_text(path, text);
   tinyobj::ObjReaderConfig config;
   config.triangulate = false;
   tinyobj::ObjReader reader;
-  if (!reader.ParseFromString(text.str(), "", config)) {
+  if (!reader.ParseFromString(text, "", config)) {
     std::string err = reader.Error();
     throw InputError(path + ": " + err.substr(0, err.find('\n')));
   }
@@ -204,12 +205,13 @@ ObjScalp read_scalp_obj(const std::string& path) {
     }
     if (shape.name == "NoHair")
       for (const auto& p : shape.points.indices)
-        if (p.vertex_index >= 0) o.no_hair_vertices.push_back(uint32_t(p.vertex_index));
+        if (p.vertex_index >= 0 && size_t(p.vertex_index) < o.positions.size())
+          o.no_hair_vertices.push_back(uint32_t(p.vertex_index));
   }
   if (o.quads.empty()) throw InputError(path + ": scalp OBJ has no faces");
   // Restore the group order written by write_scalp_obj; other groups keep file order after them.
   std::string line, order;
-  std::istringstream lines(text.str());
+  std::istringstream lines(text);
   while (std::getline(lines, line))
     if (line.rfind("# tressel groups:", 0) == 0) {
       order = line.substr(17);
@@ -368,6 +370,9 @@ Scalp build_scalp(const ScalpParams& params, const accel::MeshQuery& head) {
   if (!problems.empty()) throw InputError(problems);
 
   // Hair quads, and the checks a real head needs.
+  constexpr size_t kListedMisses = 5;
+  size_t missed_vertices = 0, missed_listed = 0, missed_quads = 0, folded_quads = 0;
+  std::vector<uint8_t> missed(nv, 0);
   for (uint32_t q = 0; q < nq; ++q) {
     if (s.quad_group[q] < 0) continue;
     const auto& quad = s.sphere.quads[q];
@@ -377,19 +382,27 @@ Scalp build_scalp(const ScalpParams& params, const accel::MeshQuery& head) {
     bool ok = true;
     for (uint32_t v : quad)
       if (!s.projected[v]) {
-        problems.push_back("scalp: " + s.describe_quad(q) + ": vertex " + std::to_string(v) +
-                           " projects past the head (its ray from the centre misses the mesh)");
+        // A head far from the sphere makes thousands of these: the first few
+        // are listed, the rest counted, with what to change (below).
+        if (!missed[v]) ++missed_vertices, missed[v] = 1;
+        if (++missed_listed <= kListedMisses)
+          problems.push_back("scalp: " + s.describe_quad(q) + ": vertex " + std::to_string(v) +
+                             " projects past the head (its ray from the centre misses the mesh)");
         ok = false;
       }
-    if (!ok) continue;
+    if (!ok) {
+      ++missed_quads;
+      continue;
+    }
     const Vec3 &a = s.positions[quad[0]], &b = s.positions[quad[1]], &c = s.positions[quad[2]],
                &d = s.positions[quad[3]];
     Vec3 outward = 0.25f * (a + b + c + d) - s.center;
     Vec3 n1 = glm::cross(b - a, c - a), n2 = glm::cross(c - a, d - a);
     if (glm::dot(n1, outward) <= 0 || glm::dot(n2, outward) <= 0) {
-      problems.push_back(
-          "scalp: " + s.describe_quad(q) +
-          " folds over on the head (its normal points inward): move the scalp centre or regroup");
+      if (++folded_quads <= kListedMisses)
+        problems.push_back("scalp: " + s.describe_quad(q) +
+                           " folds over on the head (its normal points inward): move the scalp "
+                           "centre or regroup");
       continue;
     }
     float aspect = s.quad_aspect(q);
@@ -401,11 +414,27 @@ Scalp build_scalp(const ScalpParams& params, const accel::MeshQuery& head) {
     }
     s.hair_quads.push_back(q);
   }
+  char center[96];
+  std::snprintf(center, sizeof center, "[%g, %g, %g]", s.center.x, s.center.y, s.center.z);
+  if (missed_vertices > 0)
+    problems.push_back(
+        "scalp: in all, " + std::to_string(missed_vertices) + " vertices of " +
+        std::to_string(missed_quads) + " hair quads project past the head" +
+        (missed_listed > kListedMisses ? " (the first " + std::to_string(kListedMisses) +
+                                               " are listed)"
+                                         : std::string()) +
+        ": the sphere's rays from /scalp/center " + center +
+        " miss the head; move /scalp/center inside the head, or move the head "
+        "(/head/transform) around it");
+  if (folded_quads > kListedMisses)
+    problems.push_back("scalp: in all, " + std::to_string(folded_quads) +
+                       " hair quads fold over (the first " + std::to_string(kListedMisses) +
+                       " are listed): is /scalp/center " + center + " inside the head?");
   if (!problems.empty()) throw InputError(problems);
   return s;
 }
 
-void write_scalp_obj(const std::string& path, const Scalp& s) {
+void write_scalp_obj(const std::string& path, const Scalp& s, AtomicOutputs* outputs) {
   write_file_atomically(path, false, [&](std::ostream& out) {
     out << "# Tressel scalp: " << s.positions.size() << " vertices, " << s.sphere.quads.size()
         << " quads, " << s.groups.size() << " groups.\n"
@@ -452,7 +481,7 @@ void write_scalp_obj(const std::string& path, const Scalp& s) {
     out << "g NoHair\n";
     for (size_t v = 0; v < s.positions.size(); ++v)
       if (s.no_hair[v] && !covered[v]) out << "p " << v + 1 << "\n";
-  });
+  }, outputs);
 }
 
 }  // namespace tressel::scalp

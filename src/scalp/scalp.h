@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "accel/accel.h"
+#include "core/atomic_file.h"
 #include "core/math.h"
 #include "scalp/groups.h"
 
@@ -116,7 +117,8 @@ Scalp build_scalp(const ScalpParams& params, const accel::MeshQuery& head);
 /// outside the groups whose vertices are all NoHair; else ungrouped. The other
 /// NoHair vertices follow as `p` points under `g NoHair`. Quad indices and
 /// vertex positions survive a write/read round trip exactly. Written to a
-/// temporary name and renamed.
-void write_scalp_obj(const std::string& path, const Scalp& scalp);
+/// temporary name and renamed (with `outputs`, when it commits).
+void write_scalp_obj(const std::string& path, const Scalp& scalp,
+                     AtomicOutputs* outputs = nullptr);
 
 }  // namespace tressel::scalp

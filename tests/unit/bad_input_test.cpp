@@ -1,10 +1,12 @@
 // Every file in tests/bad_input must fail with the message(s) its "expect:" lines give.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 
 #include "core/error.h"
+#include "hair/export.h"
 #include "head/head.h"
 #include "scene/model.h"
 #include "scene/scene.h"
@@ -13,7 +15,9 @@ using namespace tressel;
 namespace fs = std::filesystem;
 
 namespace {
-std::vector<std::string> expectations(const fs::path& p) {
+/// The "expect:" lines of a text file, or of its sidecar "<file>.expect" (binary inputs).
+std::vector<std::string> expectations(fs::path p) {
+  if (fs::exists(p.string() + ".expect")) p += ".expect";
   std::ifstream in(p);
   std::vector<std::string> out;
   std::string line;
@@ -30,6 +34,7 @@ TEST(BadInput, EveryFileFailsWithItsMessage) {
   int files = 0;
   for (const auto& entry : fs::directory_iterator(dir)) {
     const fs::path& p = entry.path();
+    if (entry.is_directory() || p.extension() == ".expect") continue;  // files/: helpers
     auto expected = expectations(p);
     ASSERT_FALSE(expected.empty()) << p << " has no expect: line";
     std::string message;
@@ -39,6 +44,14 @@ TEST(BadInput, EveryFileFailsWithItsMessage) {
         scene::Scene sc = scene::load_scene(p.string());
         accel::Device device;
         scene::build_model(sc, device);
+      } else if (p.extension() == ".hair") {
+        hair::read_cyhair(p.string());
+      } else if (p.filename().string().rfind("scalp_", 0) == 0) {
+        // A scalp OBJ, read back over the default scene's head as scalp.obj does.
+        scene::Scene sc = scene::default_scene();
+        sc.scalp.obj = p.string();
+        accel::Device device;
+        scene::build_model(sc, device, scene::Stage::scalp);
       } else {
         head::load_obj(p.string());
       }
@@ -52,6 +65,49 @@ TEST(BadInput, EveryFileFailsWithItsMessage) {
     ++files;
   }
   EXPECT_GE(files, 10);
+}
+
+// The crash the nesting limit prevents: 100,000 levels, as arrays, as objects,
+// and inside a key the reader knows.
+TEST(BadInput, DeepNestingIsAnErrorNotAStackOverflow) {
+  const int depth = 100000;
+  const std::string arrays = std::string(depth, '[') + std::string(depth, ']');
+  std::string objects;
+  for (int i = 0; i < depth; ++i) objects += "{\"a\":";
+  objects += "1" + std::string(depth, '}');
+  for (const std::string& text : {arrays, objects, "{ \"camera\": { \"position\": " + arrays + " } }"}) {
+    try {
+      scene::parse_scene(text, "deep.json");
+      ADD_FAILURE() << "accepted";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("nesting deeper than 64 levels"), std::string::npos)
+          << e.what();
+      EXPECT_EQ(std::string(e.what()).rfind("deep.json:1:", 0), 0u) << e.what();
+    }
+  }
+  // 64 levels are fine as JSON (the reader then says what it expected there).
+  try {
+    scene::parse_scene("{ \"seed\": " + std::string(63, '[') + std::string(63, ']') + " }", "ok.json");
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("/seed: must be a non-negative integer"), std::string::npos)
+        << e.what();
+  }
+}
+
+// A head far from the scalp sphere misses with thousands of vertices: a few are
+// listed, the rest counted, with a hint.
+TEST(BadInput, ScalpMissesAreCountedNotFlooded) {
+  fs::path p = fs::path(TRESSEL_SOURCE_DIR) / "tests" / "bad_input" / "scalp_far_head.json";
+  scene::Scene sc = scene::load_scene(p.string());
+  accel::Device device;
+  try {
+    scene::build_model(sc, device, scene::Stage::scalp);
+    FAIL() << "accepted";
+  } catch (const InputError& e) {
+    std::string m = e.what();
+    EXPECT_LE(std::count(m.begin(), m.end(), '\n'), 8) << m;
+    EXPECT_NE(m.find("move /scalp/center inside the head"), std::string::npos) << m;
+  }
 }
 
 TEST(BadInput, MissingFilesAreReported) {

@@ -108,9 +108,7 @@ void write_cyhair(const std::string& path, const Polylines& p) {
 }
 
 Polylines read_cyhair(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path + ": cannot open hair file");
-  std::string data((std::istreambuf_iterator<char>(in)), {});
+  const std::string data = read_input_file(path, "hair file");
   const std::string F = path + ": ";
   if (data.size() < 128)
     throw InputError(F + "truncated: a cyHair header is 128 bytes, the file has " +
@@ -140,6 +138,15 @@ Polylines read_cyhair(const std::string& path) {
   if (hairs > kMax / 2 || points > kMax / 16)
     throw InputError(F + "absurd counts: " + std::to_string(hairs) + " hairs, " +
                      std::to_string(points) + " points");
+  if (hairs > points)
+    throw InputError(F + "counts do not match: " + std::to_string(hairs) + " hairs need at least " +
+                     "as many points, the header says " + std::to_string(points));
+  if (!(flags & kThickness) &&
+      !(std::isfinite(p.default_thickness) && p.default_thickness > 0 &&
+        p.default_thickness <= kMaxCoordinate))
+    throw InputError(F + "offset 20: the default thickness (the file has no thickness array) " +
+                     "must be in (0, " + num(kMaxCoordinate) + "] (got " +
+                     num(p.default_thickness) + ")");
   uint64_t need = 128 + ((flags & kSegments) ? hairs * 2 : 0) + points * 12 +
                   ((flags & kThickness) ? points * 4 : 0) +
                   ((flags & kTransparency) ? points * 4 : 0) +
@@ -165,22 +172,35 @@ Polylines read_cyhair(const std::string& path) {
     throw InputError(F + "counts do not match: the segments of " + std::to_string(hairs) +
                      " hairs make " + std::to_string(total) + " points, the header says " +
                      std::to_string(points));
-  auto floats = [&](size_t count, std::vector<float>& outv) {
+  // Each array's values are checked with their byte offset, point and
+  // component, so a bad value can be found in a hex dump.
+  auto floats = [&](size_t per_point, const char* array, std::vector<float>& outv, float lo,
+                    float hi) {
+    const size_t start = off, count = size_t(points) * per_point;
     outv.resize(count);
-    std::memcpy(outv.data(), data.data() + off, count * 4);
+    if (count) std::memcpy(outv.data(), data.data() + off, count * 4);
     off += count * 4;
-    for (float x : outv)
-      if (!std::isfinite(x)) throw InputError(F + "holds a value that is not a finite number");
+    static const char* xyz_names[] = {"x", "y", "z"};
+    for (size_t i = 0; i < count; ++i) {
+      float x = outv[i];
+      if (std::isfinite(x) && x >= lo && x <= hi) continue;
+      std::string which = std::string(array) + " of point " + std::to_string(i / per_point) +
+                          (per_point == 3 ? std::string(", ") + xyz_names[i % 3] : std::string());
+      throw InputError(F + "offset " + std::to_string(start + 4 * i) + " (" + which + "): " +
+                       (std::isfinite(x) ? "must be in [" + num(lo) + ", " + num(hi) + "]"
+                                         : std::string("must be a finite number")) +
+                       " (got " + num(x) + ")");
+    }
   };
   std::vector<float> xyz;
-  floats(size_t(points) * 3, xyz);
+  floats(3, "position", xyz, -kMaxCoordinate, kMaxCoordinate);
   for (size_t i = 0; i < points; ++i)
     p.points.push_back(Vec3(xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]));
-  if (flags & kThickness) floats(size_t(points), p.thickness);
-  if (flags & kTransparency) floats(size_t(points), p.transparency);
+  if (flags & kThickness) floats(1, "thickness", p.thickness, 0.0f, kMaxCoordinate);
+  if (flags & kTransparency) floats(1, "transparency", p.transparency, 0.0f, 1.0f);
   if (flags & kColors) {
     std::vector<float> rgb;
-    floats(size_t(points) * 3, rgb);
+    floats(3, "colour", rgb, 0.0f, 1e6f);
     for (size_t i = 0; i < points; ++i)
       p.colors.push_back(Vec3(rgb[3 * i], rgb[3 * i + 1], rgb[3 * i + 2]));
   }

@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <mutex>
 
@@ -92,6 +94,23 @@ void Device::check(const char* what) {
 // ---------------------------------------------------------------------------
 // Shared helpers
 
+/// The one check before geometry reaches Embree, which asserts or aborts on
+/// coordinates it cannot box (the readers reject such input first, with its
+/// location; this catches whatever else would slip through).
+static void check_coordinate_bound(const Vec3& p, float radius, const char* what, size_t i) {
+  if (within_coordinate_bound(p) && std::fabs(radius) <= kMaxCoordinate) return;
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "%s %zu at (%g, %g, %g), radius %g", what, i, p.x, p.y, p.z,
+                radius);
+  throw InputError(std::string(buf) + ": beyond the coordinate bound (|x| <= " +
+                   std::to_string(int(kMaxCoordinate)) + ")");
+}
+
+static void check_coordinate_bound(const TriMesh& mesh) {
+  for (size_t k = 0; k < mesh.positions.size(); ++k)
+    check_coordinate_bound(mesh.positions[k], 0, "head mesh: vertex", k);
+}
+
 static RTCGeometry make_triangles(RTCDevice dev, const TriMesh& mesh) {
   RTCGeometry g = rtcNewGeometry(dev, RTC_GEOMETRY_TYPE_TRIANGLE);
   // Shared buffers point at the mesh's own storage: no copy. Embree may read 16
@@ -156,6 +175,7 @@ static std::optional<Hit> to_hit(const RTCRayHit& rh) {
 
 MeshQuery::MeshQuery(Device& device, const TriMesh& mesh) : device_(device), mesh_(mesh) {
   if (mesh.triangles.empty()) throw InputError("head mesh has no triangles");
+  check_coordinate_bound(mesh);
   RTCDevice dev = static_cast<RTCDevice>(device.handle());
   RTCScene s = rtcNewScene(dev);
   rtcSetSceneBuildQuality(s, RTC_BUILD_QUALITY_HIGH);
@@ -311,6 +331,11 @@ void shadow_filter(const RTCFilterFunctionNArguments* args) {
 RenderScene::RenderScene(Device& device, const TriMesh* head, const CurveSet* hair,
                          const Options& options)
     : device_(device), hair_(hair), options_(options) {
+  if (head) check_coordinate_bound(*head);
+  if (hair)
+    for (size_t k = 0; k < hair->control.size(); ++k)
+      check_coordinate_bound(Vec3(hair->control[k]), hair->control[k].w, "hair: control point",
+                             k);
   auto t0 = std::chrono::steady_clock::now();
   RTCDevice dev = static_cast<RTCDevice>(device.handle());
   RTCScene s = rtcNewScene(dev);

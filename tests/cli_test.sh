@@ -112,5 +112,101 @@ g=$src/tests/golden
 "$tressel" diff "$g/short_hair_small/reference.exr" "$work/small.json" 2>"$work/err"; rc=$?
 [ $rc -ne 0 ] && [ $rc -ne 4 ]; check "diff of a non-image is an error" $?
 
+# Issue 13: outputs are checked before any work, never overwrite an input, and
+# are all or nothing.
+noleft() {  # no file matching $1 under $work
+  [ -z "$(find "$work" -name "$1" -print -quit)" ]
+}
+"$tressel" export "$work/small.json" -o "$work/nodir/out.ply" 2>"$work/err"; rc=$?
+[ $rc -eq 1 ] && grep -q "output $work/nodir/out.ply: directory $work/nodir does not exist" "$work/err" &&
+  ! grep -q modeling "$work/err"; check "export into a missing directory: exit 1 before modeling" $?
+"$tressel" scalp -o "$work/nodir/s.obj" 2>"$work/err"; rc=$?
+[ $rc -eq 1 ] && grep -q 'does not exist' "$work/err"; check "scalp into a missing directory: exit 1" $?
+"$tressel" diff "$g/short_hair_small/reference.exr" "$g/short_hair_small/reference.exr" -o "$work/nodir/d.exr" 2>"$work/err"; rc=$?
+[ $rc -eq 1 ] && grep -q 'does not exist' "$work/err"; check "diff -o into a missing directory: exit 1" $?
+"$tressel" export "$work/small.json" -o "$work" 2>"$work/err"; rc=$?
+[ $rc -ne 0 ] && [ $rc -ne 3 ]; check "export onto a directory is refused" $?
+
+mkdir "$work/pngdir" "$work/pngdir/out.png"
+"$tressel" render --width 16 --height 16 --spp 1 -q -o "$work/pngdir/out.exr" 2>"$work/err"; rc=$?
+[ $rc -eq 1 ] && grep -q "output $work/pngdir/out.png: is a directory" "$work/err" && [ ! -e "$work/pngdir/out.exr" ] &&
+  [ -z "$(ls -A "$work/pngdir" | grep -v '^out.png$')" ]; check "render whose PNG path is a directory: exit 1, no EXR left" $?
+"$tressel" render --width 16 --height 16 --spp 1 -q -o "$work/.exr" 2>"$work/err"; rc=$?
+[ $rc -eq 1 ] && grep -q 'needs a file name before .exr' "$work/err" && [ ! -e "$work/.exr" ] && [ ! -e "$work/.png" ]; check "-o .exr (a hidden file) is refused" $?
+echo '{ "output": { "path": ".exr" } }' >"$work/hidden.json"
+"$tressel" render "$work/hidden.json" 2>"$work/err"; rc=$?
+[ $rc -eq 1 ] && grep -q 'hidden.json:1:23: /output/path: needs a file name before .exr (got ".exr")' "$work/err"; check "output.path .exr is refused with its location" $?
+
+cp "$g/short_hair_small/reference.exr" "$work/a.exr"
+cp "$work/a.exr" "$work/a_copy.exr"
+"$tressel" diff "$work/a.exr" "$work/a.exr" -o "$work/a.exr" 2>"$work/err"; rc=$?
+[ $rc -eq 1 ] && grep -q 'is the first image' "$work/err" && cmp -s "$work/a.exr" "$work/a_copy.exr"; check "diff -o onto its input is refused, the input unchanged" $?
+"$tressel" diff "$work/a.exr" "$work/a.exr" -o "$work/./../$(basename "$work")/a.exr" 2>"$work/err"; rc=$?
+[ $rc -eq 1 ] && grep -q 'refusing to overwrite an input' "$work/err"; check "the same through ./ and .. is refused" $?
+ln -s "$work/a.exr" "$work/link.exr"
+"$tressel" diff "$work/a.exr" "$work/a_copy.exr" -o "$work/link.exr" 2>"$work/err"; rc=$?
+[ $rc -eq 1 ] && grep -q 'refusing to overwrite an input' "$work/err" && cmp -s "$work/a.exr" "$work/a_copy.exr"; check "the same through a link is refused" $?
+echo '{ "render": { "width": 16, "height": 16, "spp": 1 } }' >"$work/s.exr"
+cp "$work/s.exr" "$work/s_copy"
+"$tressel" render "$work/s.exr" -q -o "$work/s.exr" 2>"$work/err"; rc=$?
+[ $rc -eq 1 ] && grep -q 'is the scene file' "$work/err" && cmp -s "$work/s.exr" "$work/s_copy"; check "render -o onto its scene file is refused" $?
+cp "$work/s.exr" "$work/s.hair"
+"$tressel" export "$work/s.hair" -o "$work/s.hair" 2>"$work/err"; rc=$?
+[ $rc -eq 1 ] && grep -q 'is the scene file' "$work/err" && cmp -s "$work/s.hair" "$work/s_copy"; check "export -o onto its scene file is refused" $?
+cp "$work/s.exr" "$work/s.obj"
+"$tressel" scalp "$work/s.obj" -o "$work/s.obj" 2>"$work/err"; rc=$?
+[ $rc -eq 1 ] && grep -q 'is the scene file' "$work/err" && cmp -s "$work/s.obj" "$work/s_copy"; check "scalp -o onto its scene file is refused" $?
+cat >"$work/uses_hair.json" <<JSON
+{ "hair": { "source": "file", "path": "h.hair" } }
+JSON
+"$tressel" export "$work/uses_hair.json" -o "$work/h.hair" 2>"$work/err"; rc=$?
+[ $rc -eq 1 ] && grep -q 'is the hair file (/hair/path)' "$work/err"; check "export -o onto the scene's hair file is refused" $?
+
+# diff fails by default beyond its default threshold (no pixel over 0.02).
+"$tressel" render "$work/default.json" --width 24 --height 24 --spp 1 -q --no-preview -o "$work/full.exr" 2>/dev/null
+"$tressel" diff "$work/full.exr" "$work/full.exr" >/dev/null; check "diff of an image with itself passes by default" $?
+"$tressel" diff "$g/short_hair_small/reference.exr" "$g/long_hair_small/reference.exr" >"$work/out"; rc=$?
+[ $rc -eq 4 ] && grep -q 'differ by more than 0.02 (the default limit: none may' "$work/out"; check "diff of different images fails by default" $?
+"$tressel" diff "$g/short_hair_small/reference.exr" "$g/long_hair_small/reference.exr" --fail-fraction 1 >/dev/null; check "--fail-fraction loosens the default" $?
+
+# Arguments: empty and NaN values, unknown commands.
+"$tressel" render --mode "" -o "$work/m.exr" 2>"$work/err"; rc=$?
+[ $rc -eq 1 ] && grep -q -- '--mode "": must be strands, texels or raster' "$work/err" && [ ! -e "$work/m.exr" ]; check "--mode \"\" is rejected" $?
+"$tressel" diff "$work/a.exr" "$work/a.exr" --blur nan 2>"$work/err"; rc=$?
+[ $rc -ge 2 ] && [ $rc -ne 4 ] && grep -q 'must be a finite number (got nan)' "$work/err"; check "diff --blur nan is rejected" $?
+"$tressel" paint 2>"$work/err"; rc=$?
+[ $rc -eq 2 ] && grep -q "unknown command 'paint' (commands: render, default-scene, scalp, export, diff, info" "$work/err"; check "an unknown command is named, with the commands" $?
+"$tressel" --frobnicate 2>"$work/err"; rc=$?
+[ $rc -eq 2 ] && grep -q "unknown option '--frobnicate'" "$work/err"; check "an unknown option is named" $?
+
+# Interrupts: SIGINT or SIGTERM leaves no temporary file and exits 130 / 143.
+# (A background job of a script starts with SIGINT ignored; tressel installs
+# its own handler, so the signal still arrives.)
+for sig in INT TERM; do
+  mkdir -p "$work/sig$sig"
+  "$tressel" render --width 1024 --height 1024 --spp 64 --threads 1 -q -o "$work/sig$sig/long.exr" 2>/dev/null &
+  pid=$!
+  sleep 4
+  kill -$sig $pid
+  wait $pid; rc=$?
+  want=$([ $sig = INT ] && echo 130 || echo 143)
+  [ $rc -eq $want ] && [ -z "$(ls -A "$work/sig$sig")" ]; check "SIG$sig during a render: exit $want, nothing left (got $rc: $(ls -A "$work/sig$sig"))" $?
+done
+# While writing: a large export, interrupted after its temporary file appears.
+echo '{ "hair": { "count": 200000 } }' >"$work/big.json"
+mkdir -p "$work/sigexp"
+"$tressel" export "$work/big.json" --samples 64 -o "$work/sigexp/big.txt" >/dev/null 2>&1 &
+pid=$!
+for i in $(seq 1 600); do
+  [ -n "$(ls -A "$work/sigexp")" ] && break
+  kill -0 $pid 2>/dev/null || break
+  sleep 0.1
+done
+seen=$(ls -A "$work/sigexp")
+kill -TERM $pid 2>/dev/null
+wait $pid; rc=$?
+[ $rc -eq 143 ] && [ -n "$seen" ] && [ -z "$(ls -A "$work/sigexp")" ]; check "SIGTERM while an export writes: exit 143, its temporary file removed (saw: $seen)" $?
+noleft '*.tmp*'; check "no temporary file anywhere" $?
+
 echo "cli: $pass passed, $fail failed"
 [ $fail -eq 0 ]

@@ -6,9 +6,12 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
+#include <filesystem>
 #include <iostream>
 
 #include "accel/accel.h"
+#include "core/atomic_file.h"
 #include "core/error.h"
 #include "hair/export.h"
 #include "hair/texel.h"
@@ -21,13 +24,15 @@
 #include "tressel/version.h"
 
 using namespace tressel;
+namespace fs = std::filesystem;
 
 namespace {
 
 struct RenderOptions {
   std::string scene_path, output;
   int spp = 0, width = 0, height = 0, threads = -1;
-  std::string mode;  ///< empty: the scene's render.mode
+  std::string mode;  ///< used when mode_given: else the scene's render.mode
+  bool mode_given = false;
   bool quiet = false, no_preview = false;
 };
 
@@ -40,15 +45,68 @@ bool ends_with(const std::string& s, const std::string& suffix) {
          s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
 }
 
-void check_output_path(const std::string& path) {
-  if (!ends_with(path, ".exr")) throw InputError("output " + path + ": must end in .exr");
-  auto slash = path.find_last_of('/');
-  if (slash == std::string::npos) return;
-  std::string dir = path.substr(0, slash);
+/// Checks that `path` can be written, before any work: its directory exists,
+/// it is not a directory itself, it has a file name, and (when given) it ends
+/// in `ext`.
+void check_writable(const std::string& path, const std::string& ext = "") {
+  if (!ext.empty() && !ends_with(path, ext))
+    throw InputError("output " + path + ": must end in " + ext);
+  const auto slash = path.find_last_of('/');
+  const std::string base = slash == std::string::npos ? path : path.substr(slash + 1);
+  if (base.empty() || base == ext || base == "." || base == "..")
+    throw InputError("output " + path + ": needs a file name" +
+                     (ext.empty() ? std::string() : " before " + ext));
   struct stat st;
-  if (!dir.empty() && (stat(dir.c_str(), &st) != 0 || !S_ISDIR(st.st_mode)))
-    throw InputError("output " + path + ": directory " + dir + " does not exist");
+  if (slash != std::string::npos && slash > 0) {
+    std::string dir = path.substr(0, slash);
+    if (stat(dir.c_str(), &st) != 0 || !S_ISDIR(st.st_mode))
+      throw InputError("output " + path + ": directory " + dir + " does not exist");
+  }
+  if (stat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode))
+    throw InputError("output " + path + ": is a directory");
 }
+
+void check_output_path(const std::string& path) { check_writable(path, ".exr"); }
+
+/// The file a path names once links, "." and ".." are resolved (for a file
+/// that does not exist yet, its resolved directory and its name).
+std::string resolved(const std::string& path) {
+  std::error_code ec;
+  fs::path p = fs::weakly_canonical(fs::absolute(path, ec), ec);
+  return ec ? path : p.string();
+}
+
+/// The files one command reads and writes. Before any work, every output is
+/// checked: writable, not one of the inputs (through links and "./" too: the
+/// run would overwrite what it reads), and not another output.
+struct Files {
+  std::vector<std::pair<std::string, std::string>> inputs;  ///< path, what it is
+  std::vector<std::string> outputs;
+
+  void input(const std::string& path, const std::string& what) {
+    if (!path.empty()) inputs.push_back({path, what});
+  }
+  /// The scene file and the files the scene reads.
+  void scene_inputs(const std::string& scene_path, const scene::Scene& sc) {
+    input(scene_path, "the scene file");
+    if (sc.head.source == scene::HeadSource::obj)
+      input(scene::resolve_path(sc, sc.head.path), "the head OBJ (/head/path)");
+    input(sc.scalp.obj, "the scalp OBJ (/scalp/obj)");
+    input(sc.hair_file.path, "the hair file (/hair/path)");
+  }
+  void check() const {
+    for (size_t i = 0; i < outputs.size(); ++i) {
+      const std::string out = resolved(outputs[i]);
+      for (const auto& [in, what] : inputs)
+        if (resolved(in) == out)
+          throw InputError("output " + outputs[i] + ": is " + what + " (" + in +
+                           "); refusing to overwrite an input");
+      for (size_t k = 0; k < i; ++k)
+        if (resolved(outputs[k]) == out)
+          throw InputError("output " + outputs[i] + ": is also output " + outputs[k]);
+    }
+  }
+};
 
 void print_warnings(const scalp::Scalp& s) {
   for (const std::string& w : s.warnings) std::fprintf(stderr, "tressel: warning: %s\n", w.c_str());
@@ -60,16 +118,24 @@ int cmd_render(const RenderOptions& o) {
   if (o.width) sc.render.width = o.width;
   if (o.height) sc.render.height = o.height;
   if (o.threads >= 0) sc.render.threads = o.threads;
-  if (!o.mode.empty()) {
+  if (o.mode_given) {
     const auto& names = scene::render_mode_names();
     auto it = std::find(names.begin(), names.end(), o.mode);
     if (it == names.end())
-      throw InputError("--mode " + o.mode + ": must be strands, texels or raster");
+      throw InputError("--mode \"" + o.mode + "\": must be strands, texels or raster");
     sc.render.mode = scene::RenderMode(it - names.begin());
   }
   if (!o.output.empty()) sc.output.path = o.output;
   if (o.no_preview) sc.output.preview = false;
   check_output_path(sc.output.path);
+  Files files;
+  files.scene_inputs(o.scene_path, sc);
+  files.outputs.push_back(sc.output.path);
+  if (sc.output.preview) {
+    check_writable(image::preview_path(sc.output.path));
+    files.outputs.push_back(image::preview_path(sc.output.path));
+  }
+  files.check();
 
   if (sc.render.mode == scene::RenderMode::raster && sc.render.shadows && !o.quiet)
     std::fprintf(stderr,
@@ -80,12 +146,15 @@ int cmd_render(const RenderOptions& o) {
   scene::Model model = scene::build_model(sc, device);
   print_warnings(model.scalp);
   still::Result r = still::render(sc, model, device, !o.quiet);
-  image::write_exr(sc.output.path, r.image);
+  // The EXR and its preview are renamed together: all or nothing.
+  AtomicOutputs outputs;
+  image::write_exr(sc.output.path, r.image, &outputs);
   std::string png;
   if (sc.output.preview) {
     png = image::preview_path(sc.output.path);
-    image::write_png_preview(png, r.image, sc.render.exposure);
+    image::write_png_preview(png, r.image, sc.render.exposure, &outputs);
   }
+  outputs.commit();
   if (!o.quiet) {
     std::printf("wrote %s%s%s\n", sc.output.path.c_str(), png.empty() ? "" : " and ", png.c_str());
     std::printf("  %-15s %d x %d, %d spp, mode %s\n", "image", sc.render.width, sc.render.height,
@@ -167,7 +236,12 @@ int cmd_export(const std::string& path, const std::string& out, int samples) {
     throw InputError(
         "export: give -o FILE (.hair, .usda, .ply, .txt, .pbrt, .volumes.obj, .texels.obj)");
   hair::Format format = hair::format_for(out);
+  check_writable(out);
   scene::Scene sc = load(path);
+  Files files;
+  files.scene_inputs(path, sc);
+  files.outputs.push_back(out);
+  files.check();
   accel::Device device(sc.render.threads);
   scene::Model model = scene::build_model(sc, device);
   if ((format == hair::Format::volumes_obj || format == hair::Format::texels_obj) &&
@@ -196,8 +270,18 @@ struct DiffOptions {
   double fail_rmse = -1, fail_fraction = -1;
 };
 
-/// Compares two images (RGB) with OpenImageIO; exit 0 within the given limits, 4 beyond them.
+/// Compares two images (RGB) with OpenImageIO; exit 0 within the limits, 4 beyond them.
+/// Without --fail-rmse or --fail-fraction, the limit is that no pixel differs
+/// by more than --threshold (0.02 by default) in any channel.
 int cmd_diff(const DiffOptions& o) {
+  if (!o.out.empty()) {
+    check_output_path(o.out);
+    Files files;
+    files.input(o.a, "the first image");
+    files.input(o.b, "the second image");
+    files.outputs.push_back(o.out);
+    files.check();
+  }
   Image a = image::read_image(o.a), b = image::read_image(o.b);
   int channels = std::min({3, a.nchannels(), b.nchannels()});
   image::Comparison c = image::compare(a, b, channels, o.threshold, o.blur);
@@ -210,7 +294,6 @@ int cmd_diff(const DiffOptions& o) {
       c.mean_error, c.max_error, c.rmse, c.psnr);
   std::printf("  over %-10g %.4f%% of pixels\n", o.threshold, 100 * c.fraction_over);
   if (!o.out.empty()) {
-    check_output_path(o.out);
     Image d(a.width, a.height, {"R", "G", "B"});
     for (int y = 0; y < a.height; ++y)
       for (int x = 0; x < a.width; ++x)
@@ -221,9 +304,17 @@ int cmd_diff(const DiffOptions& o) {
     image::write_exr(o.out, d);
     std::printf("wrote %s (absolute difference)\n", o.out.c_str());
   }
+  const bool limits_given = o.fail_rmse >= 0 || o.fail_fraction >= 0;
+  const double fail_fraction = limits_given ? o.fail_fraction : 0.0;
   bool fail = (o.fail_rmse >= 0 && c.rmse > o.fail_rmse) ||
-              (o.fail_fraction >= 0 && c.fraction_over > o.fail_fraction);
-  if (fail) std::printf("FAIL: beyond the given limits\n");
+              (fail_fraction >= 0 && c.fraction_over > fail_fraction);
+  if (fail && limits_given)
+    std::printf("FAIL: beyond the given limits\n");
+  else if (fail)
+    std::printf(
+        "FAIL: %.4f%% of pixels differ by more than %g (the default limit: none may; loosen "
+        "it with --threshold, --fail-fraction or --fail-rmse)\n",
+        100 * c.fraction_over, o.threshold);
   return fail ? 4 : 0;
 }
 
@@ -231,15 +322,27 @@ int cmd_scalp(const std::string& path, const std::string& obj_out, const std::st
   scene::Scene sc = load(path);
   if (obj_out.empty() && image_out.empty())
     throw InputError("scalp: give -o SCALP.obj and/or --image GROUPS.exr");
-  if (!image_out.empty()) check_output_path(image_out);
+  Files files;
+  files.scene_inputs(path, sc);
+  if (!obj_out.empty()) {
+    check_writable(obj_out);
+    files.outputs.push_back(obj_out);
+  }
+  if (!image_out.empty()) {
+    check_output_path(image_out);
+    check_writable(image::preview_path(image_out));
+    files.outputs.push_back(image_out);
+    files.outputs.push_back(image::preview_path(image_out));
+  }
+  files.check();
+  // The OBJ, the EXR and its preview are renamed together: all or nothing.
+  AtomicOutputs outputs;
   accel::Device device(sc.render.threads);
   scene::Model model = scene::build_model(sc, device, scene::Stage::scalp);
   const scalp::Scalp& s = model.scalp;
   print_warnings(s);
   if (!obj_out.empty()) {
-    scalp::write_scalp_obj(obj_out, s);
-    std::printf("wrote %s: %zu vertices, %zu quads, %zu groups\n", obj_out.c_str(),
-                s.positions.size(), s.sphere.quads.size(), s.groups.size());
+    scalp::write_scalp_obj(obj_out, s, &outputs);
   }
   if (!image_out.empty()) {
     // The scalp quads, each group in its colour, NoHair quads dark, the rest pale;
@@ -271,17 +374,31 @@ int cmd_scalp(const std::string& path, const std::string& obj_out, const std::st
     scene::Scene view = sc;
     view.render.shadows = false;
     Image img = render::render({&view, &m, nullptr, &rs}, nullptr, false);
-    image::write_exr(image_out, img);
-    std::string png = image::preview_path(image_out);
-    image::write_png_preview(png, img, view.render.exposure);
-    std::printf("wrote %s and %s\n", image_out.c_str(), png.c_str());
+    image::write_exr(image_out, img, &outputs);
+    image::write_png_preview(image::preview_path(image_out), img, view.render.exposure, &outputs);
   }
+  outputs.commit();
+  if (!obj_out.empty())
+    std::printf("wrote %s: %zu vertices, %zu quads, %zu groups\n", obj_out.c_str(),
+                s.positions.size(), s.sphere.quads.size(), s.groups.size());
+  if (!image_out.empty())
+    std::printf("wrote %s and %s\n", image_out.c_str(), image::preview_path(image_out).c_str());
   return 0;
 }
 
 }  // namespace
 
+/// A number option's check: CLI::Range lets NaN through (every comparison with it is false).
+const CLI::Validator kFinite(
+    [](std::string& v) {
+      double x = std::strtod(v.c_str(), nullptr);
+      return std::isfinite(x) ? std::string() : "must be a finite number (got " + v + ")";
+    },
+    "FINITE");
+
 int main(int argc, char** argv) {
+  // Ctrl-C or SIGTERM while writing: the temporary files go, exit 130 or 143.
+  remove_temporaries_on_interrupt();
   CLI::App app{"Tressel: hairstyles from curly volumetric textures, ray traced with Embree."};
   app.set_version_flag("--version", std::string("tressel ") + TRESSEL_VERSION);
   app.require_subcommand(1);
@@ -300,7 +417,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 16384));
   render->add_option("--threads", ro.threads, "Worker threads, 0 = all cores (0..1024)")
       ->check(CLI::Range(0, 1024));
-  render->add_option("--mode", ro.mode,
+  auto* mode_opt = render->add_option("--mode", ro.mode,
                      "strands (ray-traced curves), texels (ray-marched volumetric texels) or "
                      "raster (OpenGL prisms); default: the scene's render.mode");
   render->add_flag("-q,--quiet", ro.quiet, "No progress line and no stats");
@@ -339,25 +456,43 @@ int main(int argc, char** argv) {
   diff->add_option("a", dopt.a, "First image")->required()->check(CLI::ExistingFile);
   diff->add_option("b", dopt.b, "Second image")->required()->check(CLI::ExistingFile);
   diff->add_option("--blur", dopt.blur, "Gaussian blur radius in pixels before comparing, 0..64")
-      ->check(CLI::Range(0.0, 64.0));
+      ->check(kFinite)->check(CLI::Range(0.0, 64.0));
   diff->add_option("--threshold", dopt.threshold, "Per-pixel error counted as 'over', 0..1e6")
-      ->check(CLI::Range(0.0, 1e6));
+      ->check(kFinite)->check(CLI::Range(0.0, 1e6));
   diff->add_option("--fail-rmse", dopt.fail_rmse, "Exit 4 if the RMSE is above this")
-      ->check(CLI::Range(0.0, 1e6));
+      ->check(kFinite)->check(CLI::Range(0.0, 1e6));
   diff->add_option("--fail-fraction", dopt.fail_fraction,
                    "Exit 4 if more than this fraction of pixels is over the threshold, 0..1")
-      ->check(CLI::Range(0.0, 1.0));
+      ->check(kFinite)->check(CLI::Range(0.0, 1.0));
   diff->add_option("-o,--output", dopt.out, "Write the absolute difference as EXR");
   std::string info_path;
   auto* info = app.add_subcommand("info", "Model a scene and print its counts.");
   info->add_option("scene", info_path, "Scene file; omitted: the built-in default")
       ->check(CLI::ExistingFile);
 
+  // CLI11 answers an unknown command or option before the command with only
+  // "A subcommand is required": say what was wrong and what there is.
+  if (argc > 1) {
+    const std::string first = argv[1];
+    std::string commands;
+    bool known = false;
+    for (const CLI::App* sub : app.get_subcommands({})) {
+      commands += (commands.empty() ? "" : ", ") + sub->get_name();
+      known |= sub->get_name() == first;
+    }
+    const bool flag = first == "-h" || first == "--help" || first == "--version";
+    if (!known && !flag) {
+      std::fprintf(stderr, "tressel: error: unknown %s '%s' (commands: %s; see tressel --help)\n",
+                   first[0] == '-' ? "option" : "command", first.c_str(), commands.c_str());
+      return 2;
+    }
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }
+  ro.mode_given = mode_opt->count() > 0;
   try {
     if (*render) return cmd_render(ro);
     if (*def) {

@@ -17,10 +17,13 @@ namespace OIIO = OIIO_NAMESPACE;
 
 namespace {
 
-/// Writes `spec`/`pixels` with the plugin `format` to a temporary file, then renames.
+/// Writes `spec`/`pixels` with the plugin `format` to a temporary file of
+/// `outputs` (renamed by its commit), or of its own set when there is none.
 void write_atomically(const std::string& path, const char* format, const OIIO::ImageSpec& spec,
-                      OIIO::TypeDesc type, const void* pixels) {
-  std::string tmp = temporary_name(path);
+                      OIIO::TypeDesc type, const void* pixels, AtomicOutputs* outputs) {
+  AtomicOutputs own;
+  AtomicOutputs& set = outputs ? *outputs : own;
+  std::string tmp = set.add(path);
   auto out = OIIO::ImageOutput::create(format);
   if (!out)
     throw ExternalError("OpenImageIO: no writer for " + std::string(format) + ": " +
@@ -32,14 +35,9 @@ void write_atomically(const std::string& path, const char* format, const OIIO::I
   bool ok = out->write_image(type, pixels);
   std::string err = ok ? "" : out->geterror();
   ok = out->close() && ok;
-  if (!ok) {
-    std::remove(tmp.c_str());
+  if (!ok)
     throw ExternalError("cannot write " + path + ": " + (err.empty() ? out->geterror() : err));
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    throw ExternalError("cannot rename " + tmp + " to " + path);
-  }
+  if (!outputs) own.commit();
 }
 
 float srgb_encode(float x) {
@@ -67,7 +65,7 @@ std::string preview_path(const std::string& exr_path) {
   return p + ".png";
 }
 
-void write_exr(const std::string& path, const Image& img) {
+void write_exr(const std::string& path, const Image& img, AtomicOutputs* outputs) {
   OIIO::ImageSpec spec(img.width, img.height, img.nchannels(), OIIO::TypeDesc::FLOAT);
   spec.channelnames = img.channels;
   spec.alpha_channel = img.channel("A");
@@ -77,10 +75,11 @@ void write_exr(const std::string& path, const Image& img) {
   // OpenEXR gets a DateTime unless one is given: a fixed one keeps the same
   // image byte-identical from run to run.
   spec.attribute("DateTime", "2000:01:01 00:00:00");
-  write_atomically(path, "openexr", spec, OIIO::TypeDesc::FLOAT, img.data.data());
+  write_atomically(path, "openexr", spec, OIIO::TypeDesc::FLOAT, img.data.data(), outputs);
 }
 
-void write_png_preview(const std::string& path, const Image& img, float exposure) {
+void write_png_preview(const std::string& path, const Image& img, float exposure,
+                       AtomicOutputs* outputs) {
   const int a = img.channel("A");
   const int nc = a >= 0 ? 4 : 3;
   std::vector<uint8_t> px(size_t(img.width) * img.height * nc);
@@ -94,7 +93,7 @@ void write_png_preview(const std::string& path, const Image& img, float exposure
       if (nc == 4) q[3] = 255;
     }
   OIIO::ImageSpec spec(img.width, img.height, nc, OIIO::TypeDesc::UINT8);
-  write_atomically(path, "png", spec, OIIO::TypeDesc::UINT8, px.data());
+  write_atomically(path, "png", spec, OIIO::TypeDesc::UINT8, px.data(), outputs);
 }
 
 Image read_image(const std::string& path) {

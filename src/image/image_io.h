@@ -4,17 +4,20 @@
 
 #include <string>
 
+#include "core/atomic_file.h"
 #include "core/image.h"
 
 namespace tressel::image {
 
 /// Writes all channels as 32-bit float OpenEXR (ZIP). Written to a temporary
-/// name beside `path` and renamed, so a failure never leaves a partial file.
-void write_exr(const std::string& path, const Image& img);
+/// name beside `path` and renamed, so a failure never leaves a partial file;
+/// with `outputs`, the rename waits for outputs->commit() (all or nothing).
+void write_exr(const std::string& path, const Image& img, AtomicOutputs* outputs = nullptr);
 
 /// Writes R G B (and A if present) as an 8-bit sRGB PNG: colour * exposure,
 /// clamped, sRGB-encoded. Same temporary-then-rename rule.
-void write_png_preview(const std::string& path, const Image& img, float exposure);
+void write_png_preview(const std::string& path, const Image& img, float exposure,
+                       AtomicOutputs* outputs = nullptr);
 
 /// Reads any image OpenImageIO can read, as float.
 Image read_image(const std::string& path);

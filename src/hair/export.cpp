@@ -188,7 +188,7 @@ Polylines read_cyhair(const std::string& path) {
                           (per_point == 3 ? std::string(", ") + xyz_names[i % 3] : std::string());
       throw InputError(F + "offset " + std::to_string(start + 4 * i) + " (" + which + "): " +
                        (std::isfinite(x) ? "must be in [" + num(lo) + ", " + num(hi) + "]"
-                                         : std::string("must be a finite number")) +
+                                         : std::string("is not a finite number")) +
                        " (got " + num(x) + ")");
     }
   };

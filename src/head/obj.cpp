@@ -32,7 +32,10 @@ void check_obj_text(const std::string& path, const std::string& text) {
   };
   // A NUL byte makes the C parsers below and tinyobjloader stop early and
   // read a different line than the one in the file.
-  if (auto nul = text.find('\0'); nul != std::string::npos) {
+  // NULs that only pad the end of the file (the scanned head has one) are harmless.
+  auto nul = text.find('\0');
+  if (nul != std::string::npos &&
+      text.find_first_not_of(std::string("\0 \t\r\n", 5), nul) != std::string::npos) {
     long lineno = 1 + long(std::count(text.begin(), text.begin() + long(nul), '\n'));
     size_t bol = text.rfind('\n', nul);
     fail(lineno, nul - (bol == std::string::npos ? 0 : bol + 1) + 1,

@@ -144,6 +144,17 @@ TEST(Head, LoadsQuadsAndNgonsTriangulated) {
   EXPECT_EQ(m.positions[2], Vec3(3, 2, 0));
 }
 
+// NULs that only pad the end of a file (the scanned head has one) are not an
+// error; a NUL inside a line is (tests/bad_input/obj_nul_byte.obj).
+TEST(Head, TrailingNulPaddingIsAccepted) {
+  fs::path p = fs::path(TRESSEL_BUILD_DIR) / "nul_padded.obj";
+  {
+    std::ofstream out(p, std::ios::binary);
+    out << "v 0 0 0\r\nv 1 0 0\r\nv 0 1 0\r\nf 1 2 3\r\n\r\n" << '\0' << '\0';
+  }
+  EXPECT_EQ(head::load_obj(p.string()).triangles.size(), 1u);
+}
+
 TEST(Head, ProceduralHeadIsStarShapedWithAFace) {
   TriMesh h = head::make_procedural_head({64});
   EXPECT_EQ(h.positions.size(), size_t(2 + 63 * 128));

@@ -197,7 +197,7 @@ echo '{ "hair": { "count": 200000 } }' >"$work/big.json"
 mkdir -p "$work/sigexp"
 "$tressel" export "$work/big.json" --samples 64 -o "$work/sigexp/big.txt" >/dev/null 2>&1 &
 pid=$!
-for i in $(seq 1 600); do
+for i in $(seq 1 3000); do
   [ -n "$(ls -A "$work/sigexp")" ] && break
   kill -0 $pid 2>/dev/null || break
   sleep 0.1

@@ -335,8 +335,7 @@ RenderScene::RenderScene(Device& device, const TriMesh* head, const CurveSet* ha
   if (head) check_coordinate_bound(*head);
   if (hair)
     for (size_t k = 0; k < hair->control.size(); ++k)
-      check_coordinate_bound(Vec3(hair->control[k]), hair->control[k].w, "hair: control point",
-                             k);
+      check_coordinate_bound(Vec3(hair->control[k]), hair->control[k].w, "hair: control point", k);
   auto t0 = std::chrono::steady_clock::now();
   RTCDevice dev = static_cast<RTCDevice>(device.handle());
   RTCScene s = rtcNewScene(dev);
@@ -504,28 +503,33 @@ TexelScene::~TexelScene() {
   rtcReleaseScene(static_cast<RTCScene>(scene_));
 }
 
-float TexelScene::first_entry(const Vec3& o, const Vec3& d, float tnear, float tfar,
-                              float cone) const {
-  GatherContext gc;
-  rtcInitIntersectContext(&gc.ctx);
-  gc.out = nullptr;
-  gc.cone = cone;
-  RTCRayHit rh;
-  init_ray(rh, o, d, tnear, tfar);
-  rtcIntersect1(static_cast<RTCScene>(scene_), &gc.ctx, &rh);
-  return rh.hit.geomID == RTC_INVALID_GEOMETRY_ID ? INFINITY : rh.ray.tfar;
-}
+namespace {
 
-void TexelScene::gather(const Vec3& o, const Vec3& d, float tnear, float tfar,
-                        std::vector<TexelInterval>* out, float cone) const {
-  out->clear();
+/// One traversal of the texel BVH: into `out` (a gather), or to the nearest entry.
+RTCRayHit traverse_texels(void* scene, const Vec3& o, const Vec3& d, float tnear, float tfar,
+                          std::vector<TexelInterval>* out, float cone) {
   GatherContext gc;
   rtcInitIntersectContext(&gc.ctx);
   gc.out = out;
   gc.cone = cone;
   RTCRayHit rh;
   init_ray(rh, o, d, tnear, tfar);
-  rtcIntersect1(static_cast<RTCScene>(scene_), &gc.ctx, &rh);
+  rtcIntersect1(static_cast<RTCScene>(scene), &gc.ctx, &rh);
+  return rh;
+}
+
+}  // namespace
+
+float TexelScene::first_entry(const Vec3& o, const Vec3& d, float tnear, float tfar,
+                              float cone) const {
+  const RTCRayHit rh = traverse_texels(scene_, o, d, tnear, tfar, nullptr, cone);
+  return rh.hit.geomID == RTC_INVALID_GEOMETRY_ID ? INFINITY : rh.ray.tfar;
+}
+
+void TexelScene::gather(const Vec3& o, const Vec3& d, float tnear, float tfar,
+                        std::vector<TexelInterval>* out, float cone) const {
+  out->clear();
+  traverse_texels(scene_, o, d, tnear, tfar, out, cone);
   std::sort(out->begin(), out->end(), [](const TexelInterval& a, const TexelInterval& b) {
     return a.t0 != b.t0 ? a.t0 < b.t0 : a.texel < b.texel;
   });

@@ -12,25 +12,40 @@ inline Vec3 quad(const Vec3* c, float u, float v) {
   return (1 - v) * ((1 - u) * c[0] + u * c[1]) + v * ((1 - u) * c[2] + u * c[3]);
 }
 
-/// Ray against one bilinear patch q00 q10 q11 q01 (Reshetov 2019, "Cool patches"),
-/// on the whole line (any sign of t). Appends the line parameters of the hits.
+/// A root of the ray against one face: the line parameter and the face's own patch
+/// parameters there.
 struct Root {
   float t;
-  float pu, pv;  ///< the patch's own parameters at the hit
+  float pu, pv;
 };
 
-void patch_roots(const Vec3& q00, const Vec3& q10, const Vec3& q11, const Vec3& q01,
-                 const Vec3& org, const Vec3& dir, Root* roots, int* count) {
-  // The line o + t d meets the segment A(u) -> B(u) where (A - o, B - A, d) are coplanar:
-  // f(u) = ((A(u) - o) x d) . (B(u) - A(u)) = a + b u + c u^2. In float: the corners
-  // are taken relative to the origin first, and the texel clip only needs t to a small
-  // fraction of the texel's width (the tests hold it to 1e-3 of it).
-  const Vec3 p00 = q00 - org, p10 = q10 - org;
-  const Vec3 e10 = q10 - q00, e00 = q01 - q00, e11 = q11 - q10;
-  const Vec3 de = e11 - e00;
-  const float a = glm::dot(glm::cross(p00, dir), e00);
-  const float c = glm::dot(glm::cross(e10, dir), de);
-  const float b = glm::dot(glm::cross(p10, dir), e11) - a - c;
+/// The faces as patches q00 q10 q11 q01 (corner indices); their (pu, pv) become the
+/// texel's (u, v, s) as uvs_on_face says.
+constexpr int kFaces[6][4] = {{0, 1, 3, 2}, {4, 5, 7, 6}, {0, 2, 6, 4},
+                              {1, 3, 7, 5}, {0, 1, 5, 4}, {2, 3, 7, 6}};
+
+Vec3 uvs_on_face(int f, float pu, float pv) {
+  switch (f) {
+    case 0:
+      return Vec3(pu, pv, 0);
+    case 1:
+      return Vec3(pu, pv, 1);
+    case 2:
+      return Vec3(0, pu, pv);
+    case 3:
+      return Vec3(1, pu, pv);
+    case 4:
+      return Vec3(pu, 0, pv);
+    default:
+      return Vec3(pu, 1, pv);
+  }
+}
+
+/// Ray against face f (Reshetov 2019, "Cool patches"), on the whole line (any sign of
+/// t), given the face's quadratic a + b u + c u^2 for this direction (see TexelFaces).
+/// Appends the hits.
+void face_roots(const TexelFaces& tf, int f, const Vec3& dir, float a, float b, float c,
+                Root* roots, int* count) {
   float us[2];
   int nu = 0;
   const float scale = std::fabs(a) + std::fabs(b) + std::fabs(c);
@@ -44,10 +59,14 @@ void patch_roots(const Vec3& q00, const Vec3& q10, const Vec3& q11, const Vec3& 
     us[nu++] = q / c;
     if (q != 0) us[nu++] = a / q;
   }
+  const Vec3 &p00 = tf.rel[size_t(kFaces[f][0])], &p10 = tf.rel[size_t(kFaces[f][1])],
+             &p11 = tf.rel[size_t(kFaces[f][2])], &p01 = tf.rel[size_t(kFaces[f][3])];
+  const Vec3 e10 = p10 - p00, e00 = p01 - p00, de = (p11 - p10) - e00;
   const float eps = 1e-5f;
   for (int k = 0; k < nu; ++k) {
     const float u = us[k];
     if (u < -eps || u > 1 + eps) continue;
+    // The ruling at u, pa + v pb, meets the line where pa + v pb is parallel to dir.
     const Vec3 pa = p00 + u * e10, pb = e00 + u * de;
     const Vec3 n = glm::cross(dir, pb);
     const float det = glm::dot(n, n);
@@ -160,45 +179,44 @@ bool texel_inverse(const StraightTexel& tx, const Vec3& p, Vec3* uvs) {
   return false;
 }
 
-bool clip_texel(const StraightTexel& tx, const Vec3& org, const Vec3& dir, float tnear, float tfar,
-                TexelClip* out) {
-  const auto& c = tx.corners;
-  Root roots[16];
-  int face_end[6];
+TexelFaces texel_faces(const StraightTexel& tx, const Vec3& org) {
+  TexelFaces tf;
+  for (size_t k = 0; k < 8; ++k) tf.rel[k] = tx.corners[k] - org;
+  for (int f = 0; f < 6; ++f) {
+    // The line o + t d meets the segment A(u) -> B(u) of the patch where (A - o, B - A,
+    // d) are coplanar: ((A(u) - o) x d) . (B(u) - A(u)) = a + b u + c u^2, and each
+    // coefficient is d . (a fixed vector). In float: the corners are taken relative to
+    // the origin first, and the clip only needs t to a small fraction of the texel's
+    // width (the tests hold it to 1e-3 of it).
+    const Vec3 &p00 = tf.rel[size_t(kFaces[f][0])], &p10 = tf.rel[size_t(kFaces[f][1])],
+               &p11 = tf.rel[size_t(kFaces[f][2])], &p01 = tf.rel[size_t(kFaces[f][3])];
+    const Vec3 e10 = p10 - p00, e00 = p01 - p00, e11 = p11 - p10, de = e11 - e00;
+    const Vec3 A = glm::cross(e00, p00), C = glm::cross(de, e10);
+    const Vec3 B = glm::cross(e11, p10) - A - C;
+    for (int i = 0; i < 3; ++i)
+      tf.a[size_t(i)][size_t(f)] = A[i], tf.b[size_t(i)][size_t(f)] = B[i],
+      tf.c[size_t(i)][size_t(f)] = C[i];
+  }
+  return tf;
+}
+
+bool clip_texel(const TexelFaces& tf, const Vec3& dir, float tnear, float tfar, TexelClip* out) {
+  // The six faces' quadratics at once (laid out for the compiler to vectorize).
+  float qa[6], qb[6], qc[6];
+  for (size_t f = 0; f < 6; ++f) {
+    qa[f] = dir.x * tf.a[0][f] + dir.y * tf.a[1][f] + dir.z * tf.a[2][f];
+    qb[f] = dir.x * tf.b[0][f] + dir.y * tf.b[1][f] + dir.z * tf.b[2][f];
+    qc[f] = dir.x * tf.c[0][f] + dir.y * tf.c[1][f] + dir.z * tf.c[2][f];
+  }
+  Root roots[12];
+  int face_of[12];
   int n = 0;
-  // Each face as a patch q00 q10 q11 q01; its (pu, pv) become the texel's (u, v, s).
-  patch_roots(c[0], c[1], c[3], c[2], org, dir, roots, &n);  // s = 0: (pu, pv, 0)
-  face_end[0] = n;
-  patch_roots(c[4], c[5], c[7], c[6], org, dir, roots, &n);  // s = 1: (pu, pv, 1)
-  face_end[1] = n;
-  patch_roots(c[0], c[2], c[6], c[4], org, dir, roots, &n);  // u = 0: (0, pu, pv)
-  face_end[2] = n;
-  patch_roots(c[1], c[3], c[7], c[5], org, dir, roots, &n);  // u = 1: (1, pu, pv)
-  face_end[3] = n;
-  patch_roots(c[0], c[1], c[5], c[4], org, dir, roots, &n);  // v = 0: (pu, 0, pv)
-  face_end[4] = n;
-  patch_roots(c[2], c[3], c[7], c[6], org, dir, roots, &n);  // v = 1: (pu, 1, pv)
-  face_end[5] = n;
+  for (int f = 0; f < 6; ++f) {
+    const int before = n;
+    face_roots(tf, f, dir, qa[f], qb[f], qc[f], roots, &n);
+    for (int i = before; i < n; ++i) face_of[i] = f;
+  }
   if (n < 2) return false;
-  auto uvs_of = [&](int i) {
-    int f = 0;
-    while (i >= face_end[f]) ++f;
-    const Root& r = roots[i];
-    switch (f) {
-      case 0:
-        return Vec3(r.pu, r.pv, 0);
-      case 1:
-        return Vec3(r.pu, r.pv, 1);
-      case 2:
-        return Vec3(0, r.pu, r.pv);
-      case 3:
-        return Vec3(1, r.pu, r.pv);
-      case 4:
-        return Vec3(r.pu, 0, r.pv);
-      default:
-        return Vec3(r.pu, 1, r.pv);
-    }
-  };
   int lo = 0, hi = 0;
   for (int i = 1; i < n; ++i) {
     if (roots[i].t < roots[lo].t) lo = i;
@@ -208,8 +226,14 @@ bool clip_texel(const StraightTexel& tx, const Vec3& org, const Vec3& dir, float
   out->exact0 = out->t0 >= tnear, out->exact1 = out->t1 <= tfar;
   out->t0 = std::max(out->t0, tnear), out->t1 = std::min(out->t1, tfar);
   if (!(out->t0 < out->t1)) return false;
-  out->uvs0 = uvs_of(lo), out->uvs1 = uvs_of(hi);
+  out->uvs0 = uvs_on_face(face_of[lo], roots[lo].pu, roots[lo].pv);
+  out->uvs1 = uvs_on_face(face_of[hi], roots[hi].pu, roots[hi].pv);
   return true;
+}
+
+bool clip_texel(const StraightTexel& tx, const Vec3& org, const Vec3& dir, float tnear, float tfar,
+                TexelClip* out) {
+  return clip_texel(texel_faces(tx, org), dir, tnear, tfar, out);
 }
 
 bool clip_texel(const StraightTexel& tx, const Vec3& org, const Vec3& dir, float tnear, float tfar,
@@ -272,14 +296,12 @@ float TexelSet::extinction_scale(uint32_t k, const Vec3& uvs, Vec3* tangent) con
 
 std::array<Vec4, 6> texel_hull(const StraightTexel& tx) {
   const auto& c = tx.corners;
-  static const int faces[6][4] = {{0, 1, 3, 2}, {4, 5, 7, 6}, {0, 2, 6, 4},
-                                  {1, 3, 7, 5}, {0, 1, 5, 4}, {2, 3, 7, 6}};
   Vec3 centre(0);
   for (const Vec3& p : c) centre += p / 8.0f;
   std::array<Vec4, 6> out;
   for (int f = 0; f < 6; ++f) {
-    const Vec3 &a = c[size_t(faces[f][0])], &b = c[size_t(faces[f][1])],
-               &q = c[size_t(faces[f][2])], &d = c[size_t(faces[f][3])];
+    const Vec3 &a = c[size_t(kFaces[f][0])], &b = c[size_t(kFaces[f][1])],
+               &q = c[size_t(kFaces[f][2])], &d = c[size_t(kFaces[f][3])];
     Vec3 n = glm::cross(q - a, d - b);  // the diagonals' normal
     const float len = glm::length(n);
     if (!(len > 0)) {

@@ -48,6 +48,17 @@ struct TexelClip {
 };
 bool clip_texel(const StraightTexel& tx, const Vec3& org, const Vec3& dir, float tnear, float tfar,
                 TexelClip* out);
+/// A texel's six faces prepared for rays from one origin (the camera's eye): the
+/// corners relative to it, and per face the vectors whose dot products with a ray's
+/// direction are the coefficients of the face's quadratic in Reshetov's solution (a
+/// clip then costs 18 multiply-adds for them instead of 18 cross products).
+struct TexelFaces {
+  std::array<Vec3, 8> rel;                      ///< corners minus the origin
+  std::array<std::array<float, 6>, 3> a, b, c;  ///< [component][face]
+};
+TexelFaces texel_faces(const StraightTexel& tx, const Vec3& org);
+/// clip_texel for a ray from the origin `tf` was made for; the same result.
+bool clip_texel(const TexelFaces& tf, const Vec3& dir, float tnear, float tfar, TexelClip* out);
 
 /// Hairs per unit (u, v) area in one curly volume, splatted bilinearly on an M x M
 /// cell-centred grid, with levels prefiltered by 2x2 averaging down to 1 x 1.

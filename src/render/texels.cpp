@@ -82,12 +82,18 @@ TexelIntegrator::TexelIntegrator(const TexelInput& in, bool progress_enabled) : 
     window_ = 8.0f * w[w.size() / 2];
   }
   cone_ = camera_cone(*in.scene);
+  if (in.camera_scene) {
+    eye_ = PinholeCamera(in.scene->camera, 1, 1).eye;
+    eye_faces_.resize(n);
+    for (size_t k = 0; k < n; ++k) eye_faces_[k] = hair::texel_faces(ts.texels[k], eye_);
+  }
   build_cache(progress_enabled);
 }
 
 size_t TexelIntegrator::bytes() const {
-  return baked_.size() * sizeof(Baked) + by_volume_.size() * sizeof(uint32_t) +
-         volume_first_.size() * sizeof(uint32_t) + cache_bytes();
+  return baked_.size() * sizeof(Baked) + eye_faces_.size() * sizeof(hair::TexelFaces) +
+         by_volume_.size() * sizeof(uint32_t) + volume_first_.size() * sizeof(uint32_t) +
+         cache_bytes();
 }
 
 float TexelIntegrator::level_for(uint32_t k, float footprint) const {
@@ -110,7 +116,10 @@ bool TexelIntegrator::open_span(const accel::TexelInterval& box, const Vec3& org
                                 Scratch::Span* span, Knot&& knot) const {
   const hair::StraightTexel& tx = in_.texels->texels[box.texel];
   hair::TexelClip c;
-  if (!hair::clip_texel(tx, org, dir, box.t0, box.t1, &c)) return false;
+  const bool from_eye = !eye_faces_.empty() && org == eye_;
+  if (!(from_eye ? hair::clip_texel(eye_faces_[box.texel], dir, box.t0, box.t1, &c)
+                 : hair::clip_texel(tx, org, dir, box.t0, box.t1, &c)))
+    return false;
   span->texel = box.texel;
   span->t0 = c.t0, span->t1 = c.t1;
   span->ta = c.t0;
@@ -547,12 +556,12 @@ TexelIntegrator::Radiance TexelIntegrator::radiance(const Vec3& org, const Vec3&
   // scatter toward it per unit extinction (ambient + Kajiya-Kay for each light, times the
   // light's cached visibility).
   auto knot = [&](uint32_t k, int j, const Vec3& uvs, float t, float* f, Vec3* S) {
-    if (share)
-      for (const Scratch::SharedKnot& e : s.shared)
-        if (e.texel == k && e.knot == j && e.window == s.window) {
-          *f = e.f, *S = e.S;
-          return;
-        }
+    const uint64_t key = share ? Scratch::SharedKnots::key(k, s.window, j) : UINT64_MAX;
+    if (key != UINT64_MAX)
+      if (const Scratch::SharedKnots::Entry* e = s.shared.find(key)) {
+        *f = e->f, *S = e->S;
+        return;
+      }
     Vec3 tangent;
     *f = extinction_scale(k, uvs, unit, &tangent);
     scene::KajiyaKay m = sc.material.hair;
@@ -572,7 +581,7 @@ TexelIntegrator::Radiance TexelIntegrator::radiance(const Vec3& org, const Vec3&
       L += v * ls.intensity * fr;
     }
     *S = L;
-    if (share) s.shared.push_back({k, j, s.window, *f, L});
+    if (key != UINT64_MAX) s.shared.insert(key, *f, L);
   };
   marcher(
       knot,

@@ -69,15 +69,63 @@ class TexelIntegrator {
       int knot;      ///< the number of knot b along the span (0 is its entry)
     };
     /// Knot values shared by the samples of one pixel (coarse pixel shading): the
-    /// shading at knot j of texel k is evaluated by the first sample that reaches it.
-    struct SharedKnot {
-      uint32_t texel;
-      int knot;
-      int window;  ///< a texel met in two windows has a span (and knots) in each
-      float f;
-      Vec3 S;
+    /// shading at knot j of texel k in gather window w is evaluated by the first sample
+    /// that reaches it. An open-addressing table keyed by (k, w, j), emptied per pixel
+    /// by a generation count (a pixel meets tens of knots; a list scan per lookup cost
+    /// ten comparisons per knot).
+    struct SharedKnots {
+      struct Entry {
+        uint64_t key;
+        uint32_t generation = 0;
+        float f;
+        Vec3 S;
+      };
+      std::vector<Entry> slots = std::vector<Entry>(256);
+      uint32_t generation = 1;
+      size_t used = 0;
+      /// The key of (texel, window, knot), or none (UINT64_MAX) past 16 bits of window or
+      /// knot: such knots are not shared.
+      static uint64_t key(uint32_t texel, int window, int knot) {
+        if (window < 0 || window > 0xFFFF || knot < 0 || knot > 0xFFFF) return UINT64_MAX;
+        return uint64_t(texel) << 32 | uint64_t(window) << 16 | uint64_t(knot);
+      }
+      const Entry* find(uint64_t k) const {
+        const size_t mask = slots.size() - 1;
+        for (size_t i = hash(k) & mask;; i = (i + 1) & mask) {
+          const Entry& e = slots[i];
+          if (e.generation != generation) return nullptr;
+          if (e.key == k) return &e;
+        }
+      }
+      void insert(uint64_t k, float f, const Vec3& S) {
+        if (2 * (used + 1) > slots.size()) grow();
+        const size_t mask = slots.size() - 1;
+        size_t i = hash(k) & mask;
+        while (slots[i].generation == generation) i = (i + 1) & mask;
+        slots[i] = {k, generation, f, S};
+        ++used;
+      }
+      void clear() {
+        used = 0;
+        if (++generation == 0) {  // wrapped: forget every slot for real
+          for (Entry& e : slots) e.generation = 0;
+          generation = 1;
+        }
+      }
+
+     private:
+      static size_t hash(uint64_t k) { return size_t((k * 0x9E3779B97F4A7C15ull) >> 40); }
+      void grow() {
+        std::vector<Entry> old;
+        old.swap(slots);
+        slots.assign(old.size() * 2, Entry{});
+        const uint32_t g = generation;
+        used = 0;
+        for (const Entry& e : old)
+          if (e.generation == g) insert(e.key, e.f, e.S);
+      }
     };
-    std::vector<SharedKnot> shared;
+    SharedKnots shared;
     int window = 0;  ///< the pixel window being marched
     /// The gather windows of one pixel's cone, made as its samples need them: window i
     /// covers [w0, w1] and holds boxes[first, first + count).
@@ -207,6 +255,10 @@ class TexelIntegrator {
 
   TexelInput in_;
   std::vector<Baked> baked_;
+  /// Per texel, its faces prepared for rays from the camera's eye (eye_), which every
+  /// camera ray starts from: the clip of a camera sample then needs no cross products.
+  std::vector<hair::TexelFaces> eye_faces_;
+  Vec3 eye_{0};
   std::vector<uint32_t> by_volume_;     ///< texel ids sorted by (volume, t0)
   std::vector<uint32_t> volume_first_;  ///< volume v's texels: by_volume_[first[v], first[v+1])
   float window_ = 0;                    ///< world length of one gather window along a ray

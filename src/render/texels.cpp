@@ -153,54 +153,89 @@ void TexelIntegrator::advance_knot(Scratch::Span& s, const Vec3& org, const Vec3
   }
 }
 
-/// Marches a ray through the texels of one window in depth order. `iv` are box (and
-/// hull) stretches sorted by entry; a texel is clipped exactly only when the march
-/// reaches its box, so texels behind an opaque layer cost nothing. The clip gives the
-/// texel coordinates of the span's ends; in between they are interpolated linearly
-/// between knots at most a texel width apart (an exact inverse map at each knot):
-/// a straight texel's map is close to affine. What varies smoothly (the fibre
-/// tangent, the extinction scale and the shading) is evaluated at the knots by
-/// `knot(texel, uvs, t, &f, &S)` and interpolated; the density map, which varies cell
-/// by cell, is read at every step. Between consecutive ends of the exact spans the set
-/// of texels the ray is inside is fixed; that stretch is cut into equal steps no longer
-/// than the smallest active texel's width / steps, and at each step's midpoint
-/// `visit(sigma, S, texel)` is called for every active texel, then `step_end(t, dl)` (dl the
-/// step's world length), which returns false to stop (and so does this). The density
-/// level of a span is chosen at its entry for a footprint footprint0 + footprint_slope *
-/// distance.
-template <class Knot, class Visit, class StepEnd>
-bool TexelIntegrator::march_texels(const std::vector<accel::TexelInterval>& iv, const Vec3& org,
-                                   const Vec3& dir, float steps, float footprint0,
+/// Marches a ray through the texels of one window in depth order. `iv` are `count`
+/// candidate stretches sorted by entry, each entry a lower bound of where the ray
+/// itself meets the texel; `own(candidate, &stretch)` gives the ray's own box (and hull)
+/// stretch, or false if it misses. A candidate is tested only when the march reaches its
+/// entry, and a texel is clipped exactly only when the march reaches its own stretch, so
+/// texels behind an opaque layer cost nothing. The clip gives the texel coordinates of
+/// the span's ends; in between they are interpolated linearly between knots at most a
+/// texel width apart (an exact inverse map at each knot): a straight texel's map is
+/// close to affine. What varies smoothly (the fibre tangent, the extinction scale and
+/// the shading) is evaluated at the knots by `knot(texel, uvs, t, &f, &S)` and
+/// interpolated; the density map, which varies cell by cell, is read at every step.
+/// Between consecutive ends of the exact spans the set of texels the ray is inside is
+/// fixed; that stretch is cut into equal steps no longer than the smallest active
+/// texel's width / steps, and at each step's midpoint `visit(sigma, S, texel)` is called
+/// for every active texel, then `step_end(t, dl)` (dl the step's world length), which
+/// returns false to stop (and so does this). The density level of a span is chosen at
+/// its entry for a footprint footprint0 + footprint_slope * distance.
+template <class Own, class Knot, class Visit, class StepEnd>
+bool TexelIntegrator::march_texels(const accel::TexelInterval* iv, size_t count, Own&& own,
+                                   const Vec3& org, const Vec3& dir, float steps, float footprint0,
                                    float footprint_slope, Scratch& s, Knot&& knot, Visit&& visit,
                                    StepEnd&& step_end) const {
   using Span = Scratch::Span;
-  if (iv.empty()) return true;
+  if (!count) return true;
   s.ready.clear();
   s.active.clear();
+  s.pending.clear();
   const float dir_len = glm::length(dir);
   const hair::TexelSet& ts = *in_.texels;
-  size_t next = 0;  // the first box not yet clipped
+  size_t next = 0;  // the first candidate not yet tested
   float a = iv[0].t0;
-  for (;;) {
-    while (next < iv.size() && iv[next].t0 <= a) {
-      Span sp;
-      if (open_span(iv[next], org, dir, &sp, knot)) {
-        sp.level = level_for(sp.texel, footprint0 + footprint_slope * sp.t0 * dir_len);
-        s.ready.push_back(sp);
-      }
-      ++next;
+  auto open = [&](const accel::TexelInterval& box, Span* sp) {
+    if (!open_span(box, org, dir, sp, knot)) return false;
+    sp->level = level_for(sp->texel, footprint0 + footprint_slope * sp->t0 * dir_len);
+    return true;
+  };
+  // A span reached: into the active set, or ready until its exact entry.
+  auto place = [&](const Span& sp, float* b) {
+    if (sp.t0 <= a) {
+      if (sp.t1 > a) s.active.push_back(sp), *b = std::min(*b, sp.t1);
+    } else {
+      s.ready.push_back(sp), *b = std::min(*b, sp.t0);
     }
+  };
+  for (;;) {
+    // Reached: own stretches whose entry is here are clipped, spans whose exact entry
+    // is here become active.
+    float b = INFINITY;  // the next event: a span's entry or exit, or a stretch's entry
     for (size_t r = 0; r < s.ready.size();)
       if (s.ready[r].t0 <= a) {
-        s.active.push_back(s.ready[r]);
+        if (s.ready[r].t1 > a) s.active.push_back(s.ready[r]);
         s.ready[r] = s.ready.back();
         s.ready.pop_back();
       } else {
+        b = std::min(b, s.ready[r].t0);
         ++r;
       }
-    float b = next < iv.size() ? iv[next].t0 : INFINITY;
-    for (const Span& r : s.ready) b = std::min(b, r.t0);
+    for (size_t r = 0; r < s.pending.size();)
+      if (s.pending[r].t0 <= a) {
+        Span sp;
+        if (open(s.pending[r], &sp)) place(sp, &b);
+        s.pending[r] = s.pending.back();
+        s.pending.pop_back();
+      } else {
+        b = std::min(b, s.pending[r].t0);
+        ++r;
+      }
     for (const Span& l : s.active) b = std::min(b, l.t1);
+    // Candidates that may start before that event are tested now (their entries are
+    // lower bounds, so none that starts before b is missed); the rest wait.
+    while (next < count && iv[next].t0 < b) {
+      accel::TexelInterval box;
+      if (own(iv[next], &box)) {
+        if (box.t0 <= a) {
+          Span sp;
+          if (open(box, &sp)) place(sp, &b);
+        } else {
+          s.pending.push_back(box);
+          b = std::min(b, box.t0);
+        }
+      }
+      ++next;
+    }
     if (!(b < INFINITY)) return true;  // nothing left on the ray
     if (!s.active.empty() && b > a) {
       float h = INFINITY;
@@ -221,11 +256,17 @@ bool TexelIntegrator::march_texels(const std::vector<accel::TexelInterval>& iv, 
         if (!step_end(t, dt * dir_len)) return false;
       }
     }
-    a = b;
+    a = std::max(a, b);
     s.active.erase(
         std::remove_if(s.active.begin(), s.active.end(), [&](const Span& l) { return l.t1 <= a; }),
         s.active.end());
   }
+}
+
+/// For march_texels over stretches that are already the ray's own.
+inline bool as_is(const accel::TexelInterval& c, accel::TexelInterval* out) {
+  *out = c;
+  return true;
 }
 
 bool TexelIntegrator::thin_stretch(uint32_t k, const Vec3& o, const Vec3& d, float tnear,
@@ -260,19 +301,16 @@ void TexelIntegrator::march_pixel(const Vec3& eye, const Vec3& centre, const Vec
     const Scratch::Window w = s.windows[i];
     s.window = int(i);  // knots are shared between samples within one window
     if (w.w0 >= tfar) return;
-    // This sample's own stretches through the cone's texels, in depth order.
-    s.boxes.clear();
-    for (size_t b = w.first; b < w.first + w.count; ++b) {
-      float t0, t1;
-      const uint32_t k = s.cone_boxes[b].texel;
-      if (thin_stretch(k, eye, dir, w.w0, std::min(w.w1, tfar), &t0, &t1))
-        s.boxes.push_back({k, t0, t1});
-    }
-    std::sort(s.boxes.begin(), s.boxes.end(),
-              [](const accel::TexelInterval& a, const accel::TexelInterval& b) {
-                return a.t0 != b.t0 ? a.t0 < b.t0 : a.texel < b.texel;
-              });
-    if (!march_texels(s.boxes, eye, dir, steps, 0.0f, footprint_slope, s, knot, visit, step_end))
+    // The cone's stretches along the centre ray, in depth order, start no later than
+    // this sample's own (the cone holds the sample's ray; see camera_margin): each is
+    // tested against the sample's own ray when the march gets there.
+    const float t_end = std::min(w.w1, tfar);
+    auto own = [&](const accel::TexelInterval& c, accel::TexelInterval* out) {
+      out->texel = c.texel;
+      return thin_stretch(c.texel, eye, dir, w.w0, t_end, &out->t0, &out->t1);
+    };
+    if (!march_texels(s.cone_boxes.data() + w.first, w.count, own, eye, dir, steps, 0.0f,
+                      footprint_slope, s, knot, visit, step_end))
       return;
   }
 }
@@ -291,8 +329,8 @@ void TexelIntegrator::march_ray(const Vec3& org, const Vec3& dir, float tnear, f
     if (!(w0 < tfar)) return;
     const float w1 = std::min(tfar, w0 + window);
     in_.texel_scene->gather(org, dir, w0, w1, &s.intervals);
-    if (!march_texels(s.intervals, org, dir, steps, footprint0, footprint_slope, s, knot, visit,
-                      step_end))
+    if (!march_texels(s.intervals.data(), s.intervals.size(), as_is, org, dir, steps, footprint0,
+                      footprint_slope, s, knot, visit, step_end))
       return;
     w0 = w1;
   }
@@ -302,11 +340,12 @@ void TexelIntegrator::build_cache(bool progress_enabled) {
   const scene::Scene& sc = *in_.scene;
   const hair::TexelSet& ts = *in_.texels;
   grid_ = std::max(1, sc.render.texel.light_samples);
+  grid_s_ = std::max(1, sc.render.texel.light_samples_along);
   cache_slot_.assign(sc.lights.size(), -1);
   if (sc.render.shadows)
     for (size_t l = 0; l < sc.lights.size(); ++l)
       if (sc.lights[l].shadows) cache_slot_[l] = slots_++;
-  const size_t points = size_t(grid_) * grid_ * grid_;
+  const size_t points = size_t(grid_) * grid_ * grid_s_;
   const size_t per_texel = size_t(slots_) * points * kCacheValues;
   const size_t n = ts.size();
   cache_.assign(n * per_texel, 0.0f);
@@ -318,6 +357,7 @@ void TexelIntegrator::build_cache(bool progress_enabled) {
   const size_t nvol = volume_first_.size() - 1;
   Progress progress("light cache", int64_t((nvol + 63) / 64), progress_enabled);
   auto coord = [&](size_t j) { return grid_ > 1 ? float(j) / float(grid_ - 1) : 0.5f; };
+  auto coord_s = [&](size_t j) { return grid_s_ > 1 ? float(j) / float(grid_s_ - 1) : 0.5f; };
   const size_t g = size_t(grid_), layer = g * g;
   tbb::task_arena arena(sc.render.threads > 0 ? sc.render.threads : tbb::task_arena::automatic);
   arena.execute([&] {
@@ -330,7 +370,7 @@ void TexelIntegrator::build_cache(bool progress_enabled) {
           // A texel that starts where the previous one of its volume ends shares its s = 0
           // face with that one's s = 1 face: the same world points, so the same values.
           const bool shares =
-              grid_ > 1 && j > volume_first_[v] && ts.texels[by_volume_[j - 1]].t1 == tx.t0;
+              grid_s_ > 1 && j > volume_first_[v] && ts.texels[by_volume_[j - 1]].t1 == tx.t0;
           for (size_t l = 0; l < sc.lights.size(); ++l) {
             if (cache_slot_[l] < 0) continue;
             float* slot =
@@ -347,7 +387,7 @@ void TexelIntegrator::build_cache(bool progress_enabled) {
               // Points on a grid that includes the faces, so neighbours along a volume
               // share their face points (no seams), and the texel's outer layer, where a
               // camera ray sees most, has its own value.
-              const Vec3 uvs(coord(i % g), coord(i / g % g), coord(i / layer));
+              const Vec3 uvs(coord(i % g), coord(i / g % g), coord_s(i / layer));
               const Vec3 x = hair::texel_point(tx, uvs);
               const detail::LightSample ls = detail::sample_light(sc.lights[l], x);
               float tfar = ls.tfar, head = 1.0f;
@@ -444,9 +484,9 @@ float TexelIntegrator::skin_hair_visibility(int slot, const accel::Hit& h) const
 
 Vec3 TexelIntegrator::cache_lookup(uint32_t texel, int slot, const Vec3& uvs,
                                    Vec2* head_range) const {
-  const int g = grid_;
-  const float* c = &cache_[((size_t(texel) * slots_ + size_t(slot)) * g * g * g) * kCacheValues];
-  if (g == 1) {
+  const int g = grid_, gs = grid_s_;
+  const float* c = &cache_[((size_t(texel) * slots_ + size_t(slot)) * g * g * gs) * kCacheValues];
+  if (g == 1 && gs == 1) {
     if (head_range) *head_range = Vec2(c[2]);
     return Vec3(c[0], c[1], c[2]);
   }
@@ -454,15 +494,21 @@ Vec3 TexelIntegrator::cache_lookup(uint32_t texel, int slot, const Vec3& uvs,
   // is interpolated, not transmittance: through a homogeneous slab it is linear in depth.
   float f[3];
   int i0[3];
+  const int n[3] = {g, g, gs};
   for (int a = 0; a < 3; ++a) {
-    float x = std::clamp(uvs[a], 0.0f, 1.0f) * float(g - 1);
-    i0[a] = std::min(int(x), g - 2);
+    if (n[a] == 1) {
+      i0[a] = 0, f[a] = 0;
+      continue;
+    }
+    float x = std::clamp(uvs[a], 0.0f, 1.0f) * float(n[a] - 1);
+    i0[a] = std::min(int(x), n[a] - 2);
     f[a] = x - float(i0[a]);
   }
   Vec3 r(0);
   Vec2 range(1, 0);
   for (int corner = 0; corner < 8; ++corner) {
-    int x = i0[0] + (corner & 1), y = i0[1] + (corner >> 1 & 1), z = i0[2] + (corner >> 2 & 1);
+    int x = std::min(i0[0] + (corner & 1), g - 1), y = std::min(i0[1] + (corner >> 1 & 1), g - 1),
+        z = std::min(i0[2] + (corner >> 2 & 1), gs - 1);
     float w = (corner & 1 ? f[0] : 1 - f[0]) * (corner & 2 ? f[1] : 1 - f[1]) *
               (corner & 4 ? f[2] : 1 - f[2]);
     const float* p = c + kCacheValues * size_t((z * g + y) * g + x);
@@ -518,7 +564,8 @@ double TexelIntegrator::optical_depth(const std::vector<accel::TexelInterval>& i
                                       const Vec3& dir, float steps, float footprint, Scratch& s,
                                       double max_depth) const {
   return depth_march(dir, max_depth, [&](auto&& knot, auto&& visit, auto&& step_end) {
-    march_texels(iv, org, dir, steps, footprint, 0.0f, s, knot, visit, step_end);
+    march_texels(iv.data(), iv.size(), as_is, org, dir, steps, footprint, 0.0f, s, knot, visit,
+                 step_end);
   });
 }
 

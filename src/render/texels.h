@@ -50,8 +50,9 @@ class TexelIntegrator {
  public:
   /// Bakes each texel's fields (tangent and extinction scale at its corners) and
   /// precomputes the light cache: per texel and shadowed light, the optical depth of
-  /// the hair toward the light and the head's visibility at light_samples^3 points on
-  /// a grid that includes the texel's faces (Kajiya-Kay's shadow pass).
+  /// the hair toward the light and the head's visibility at light_samples^2 x
+  /// light_samples_along points on a grid that includes the texel's faces (Kajiya-Kay's
+  /// shadow pass).
   TexelIntegrator(const TexelInput& in, bool progress);
 
   /// Per-thread working memory.
@@ -134,7 +135,7 @@ class TexelIntegrator {
       size_t first, count;
     };
     std::vector<Window> windows;
-    std::vector<accel::TexelInterval> boxes, cone_boxes;
+    std::vector<accel::TexelInterval> cone_boxes;
     bool windows_done = false;
     /// Starts a new pixel: forgets its windows and shared knots.
     void new_pixel() {
@@ -145,6 +146,7 @@ class TexelIntegrator {
     }
     std::vector<accel::TexelInterval> intervals;
     std::vector<Span> ready, active;
+    std::vector<accel::TexelInterval> pending;  ///< own stretches not yet reached
   };
 
   /// Optical depth (with fibre opacity 1) over the texels of one ray (box intervals as
@@ -208,10 +210,10 @@ class TexelIntegrator {
   template <class Marcher>
   Radiance radiance(const Vec3& org, const Vec3& dir, Scratch& s, bool share,
                     Marcher&& marcher) const;
-  template <class Knot, class Visit, class StepEnd>
-  bool march_texels(const std::vector<accel::TexelInterval>& iv, const Vec3& org, const Vec3& dir,
-                    float steps, float footprint0, float footprint_slope, Scratch& s, Knot&& knot,
-                    Visit&& visit, StepEnd&& step_end) const;
+  template <class Own, class Knot, class Visit, class StepEnd>
+  bool march_texels(const accel::TexelInterval* iv, size_t count, Own&& own, const Vec3& org,
+                    const Vec3& dir, float steps, float footprint0, float footprint_slope,
+                    Scratch& s, Knot&& knot, Visit&& visit, StepEnd&& step_end) const;
   template <class Knot, class Visit, class StepEnd>
   void march_ray(const Vec3& org, const Vec3& dir, float tnear, float tfar, float steps,
                  float footprint0, float footprint_slope, Scratch& s, Knot&& knot, Visit&& visit,
@@ -263,10 +265,11 @@ class TexelIntegrator {
   std::vector<uint32_t> volume_first_;  ///< volume v's texels: by_volume_[first[v], first[v+1])
   float window_ = 0;                    ///< world length of one gather window along a ray
   float cone_ = 0;                      ///< camera_cone(scene)
-  int grid_ = 0;
-  std::vector<int> cache_slot_;  ///< per light: its slot in the cache, or -1 (no shadows)
+  int grid_ = 0;                        ///< light cache points along u and along v
+  int grid_s_ = 0;                      ///< light cache points along s (the fibres)
+  std::vector<int> cache_slot_;         ///< per light: its slot in the cache, or -1 (no shadows)
   int slots_ = 0;
-  std::vector<float> cache_;  ///< [texel][slot][grid^3][3]: cache_lookup's three values
+  std::vector<float> cache_;  ///< [texel][slot][s][v][u][3]: cache_lookup's three values
   std::vector<float> skin_;   ///< [head vertex][slot]: the hair's transmittance there
   double cache_seconds_ = 0;
 };

@@ -174,7 +174,8 @@ const std::string& default_scene_json() {
     "ambient": [0.07, 0.07, 0.08],
     "exposure": 1.0,
     "curve_splits": 4,
-    "texel": { "tolerance": 0.1, "density_resolution": 8, "steps": 4, "light_samples": 3 }
+    "texel": { "tolerance": 0.1, "density_resolution": 8, "steps": 4, "light_samples": 3,
+               "light_samples_along": 3 }
   },
   "output": { "path": "tressel.exr", "preview": true }
 }
@@ -414,6 +415,7 @@ void read_render(ReadContext& ctx, const json* j, RenderSettings& s) {
   t.integer("density_resolution", s.texel.density_resolution, 1, 256);
   t.number("steps", s.texel.steps, 0.0f, 1024.0f, true);
   t.integer("light_samples", s.texel.light_samples, 1, 8);
+  t.integer("light_samples_along", s.texel.light_samples_along, 1, 8);
 }
 
 std::vector<std::string> read_names(ReadContext& ctx, const json* v, const std::string& path) {

@@ -91,7 +91,9 @@ struct TexelSettings {
   float tolerance = 0.1f;      ///< straightness relative to the cross-section (METHOD §5)
   int density_resolution = 8;  ///< per-volume (u,v) density map size (power of two)
   float steps = 4.0f;          ///< march steps per texel width
-  int light_samples = 3;       ///< light cache points per texel axis (shadows, per light)
+  int light_samples = 3;       ///< light cache points across the fibres, per texel axis u and v
+  /// light cache points along the fibres (texel axis s); the ends are shared along a volume
+  int light_samples_along = 3;
 };
 
 /// Render settings; the CLI may override these (and output).
@@ -101,7 +103,7 @@ struct RenderSettings {
   int spp = 16;                ///< samples per pixel
   int threads = 0;             ///< 0 = all cores
   float filter_radius = 1.0f;  ///< tent filter radius in pixels
-  bool shadows = true;  ///< "shadows": false, true (= "fibres") or "texels"
+  bool shadows = true;         ///< "shadows": false, true (= "fibres") or "texels"
   ShadowMethod shadow_method = ShadowMethod::fibres;
   Vec3 background{0.05f, 0.055f, 0.065f};
   Vec3 ambient{0.07f, 0.07f, 0.08f};
@@ -140,7 +142,7 @@ struct Scene {
   /// Where each value of the scene file starts (line, column), by key path
   /// (JSON pointer), so that checks after parsing can locate their problems.
   std::map<std::string, std::pair<int, int>> positions;
-  std::string base_dir = ".";                 ///< relative paths resolve against this
+  std::string base_dir = ".";  ///< relative paths resolve against this
 };
 
 /// The built-in default scene as JSON text (what `tressel default-scene` prints).

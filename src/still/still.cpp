@@ -119,8 +119,10 @@ struct TexelStack {
     const int m = texels.density.empty() ? 0 : texels.density[0].size;
     r.stats.push_back({"straight texels", format("%zu (tolerance %g), %d x %d density maps",
                                                  texels.size(), t.tolerance, m, m)});
-    r.stats.push_back({"light cache", format("%.3f s (%d^3 points per texel and shadowed light)",
-                                             integrator.cache_seconds(), t.light_samples)});
+    r.stats.push_back(
+        {"light cache", format("%.3f s (%d x %d x %d points per texel and shadowed light)",
+                               integrator.cache_seconds(), t.light_samples, t.light_samples,
+                               t.light_samples_along)});
   }
 };
 

@@ -31,6 +31,7 @@ scene::Scene small_default(int size, int spp) {
   sc.render.width = sc.render.height = size;
   sc.render.spp = spp;
   sc.render.texel.light_samples = 2;
+  sc.render.texel.light_samples_along = 2;
   return sc;
 }
 

@@ -13,7 +13,9 @@ using json = nlohmann::json;
 
 namespace {
 
-json vec(const Vec3& v) { return json::array({v.x, v.y, v.z}); }
+json vec(const Vec3& v) {
+  return json::array({v.x, v.y, v.z});
+}
 
 /// The struct defaults, keyed by the scene file's key paths.
 std::map<std::string, json> struct_defaults() {
@@ -67,6 +69,7 @@ std::map<std::string, json> struct_defaults() {
       {"/render/texel/density_resolution", s.render.texel.density_resolution},
       {"/render/texel/steps", s.render.texel.steps},
       {"/render/texel/light_samples", s.render.texel.light_samples},
+      {"/render/texel/light_samples_along", s.render.texel.light_samples_along},
       {"/output/path", s.output.path},
       {"/output/preview", s.output.preview},
   };
@@ -116,9 +119,8 @@ TEST(SceneDefaults, DefaultSceneTextAgreesWithTheStructDefaults) {
       ADD_FAILURE() << path << " is in the default scene text but not checked here: add it";
       continue;
     }
-    EXPECT_TRUE(same(value, it->second))
-        << path << ": the default scene text says " << value.dump() << ", the struct default is "
-        << it->second.dump();
+    EXPECT_TRUE(same(value, it->second)) << path << ": the default scene text says " << value.dump()
+                                         << ", the struct default is " << it->second.dump();
   }
 }
 

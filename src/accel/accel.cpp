@@ -425,6 +425,9 @@ struct GatherContext {
   RTCIntersectContext ctx;          // first member: Embree hands this pointer back
   std::vector<TexelInterval>* out;  ///< nullptr: report the nearest entry as a hit instead
   float cone;                       ///< grow each box by cone x its distance (0: a thin ray)
+  /// > 0: a windowed gather: the ray is cut to `window` past the nearest entry met so far
+  float window = 0;
+  float nearest = INFINITY;  ///< the nearest entry met so far (windowed gathers)
 };
 
 void texel_bounds(const RTCBoundsFunctionArguments* args) {
@@ -466,7 +469,21 @@ void texel_intersect(const RTCIntersectFunctionNArguments* args) {
     RTCHitN_instID(hit, args->N, 0, 0) = args->context->instID[0];
     return;
   }
-  // Never report a hit: the ray's tfar stays put, so traversal visits every texel.
+  if (gc->window > 0 && t0 < gc->nearest) {
+    // A nearer entry: nothing starting a window past it is wanted, so the ray is cut
+    // there (reported as a hit, so traversal shrinks the ray to it).
+    gc->nearest = t0;
+    const float cut = t0 + gc->window;
+    if (cut < RTCRayN_tfar(ray, args->N, 0)) {
+      RTCHitN* hit = RTCRayHitN_HitN(args->rayhit, args->N);
+      RTCRayN_tfar(ray, args->N, 0) = cut;
+      RTCHitN_primID(hit, args->N, 0) = args->primID;
+      RTCHitN_geomID(hit, args->N, 0) = args->geomID;
+      RTCHitN_instID(hit, args->N, 0, 0) = args->context->instID[0];
+    }
+  }
+  // A plain gather never reports a hit: the ray's tfar stays put, so traversal visits
+  // every texel.
   gc->out->push_back({args->primID, t0, t1});
 }
 
@@ -507,15 +524,31 @@ namespace {
 
 /// One traversal of the texel BVH: into `out` (a gather), or to the nearest entry.
 RTCRayHit traverse_texels(void* scene, const Vec3& o, const Vec3& d, float tnear, float tfar,
-                          std::vector<TexelInterval>* out, float cone) {
+                          std::vector<TexelInterval>* out, float cone, float window = 0,
+                          float* nearest = nullptr) {
   GatherContext gc;
   rtcInitIntersectContext(&gc.ctx);
   gc.out = out;
   gc.cone = cone;
+  gc.window = window;
   RTCRayHit rh;
   init_ray(rh, o, d, tnear, tfar);
   rtcIntersect1(static_cast<RTCScene>(scene), &gc.ctx, &rh);
+  if (nearest) *nearest = gc.nearest;
   return rh;
+}
+
+/// Sorts a gather by t0 (then texel id) and drops repeats.
+void sort_gather(std::vector<TexelInterval>* out) {
+  std::sort(out->begin(), out->end(), [](const TexelInterval& a, const TexelInterval& b) {
+    return a.t0 != b.t0 ? a.t0 < b.t0 : a.texel < b.texel;
+  });
+  // A primitive is visited once per ray in Embree's BVH, but drop repeats should it not be.
+  out->erase(std::unique(out->begin(), out->end(),
+                         [](const TexelInterval& a, const TexelInterval& b) {
+                           return a.texel == b.texel && a.t0 == b.t0;
+                         }),
+             out->end());
 }
 
 }  // namespace
@@ -530,15 +563,26 @@ void TexelScene::gather(const Vec3& o, const Vec3& d, float tnear, float tfar,
                         std::vector<TexelInterval>* out, float cone) const {
   out->clear();
   traverse_texels(scene_, o, d, tnear, tfar, out, cone);
-  std::sort(out->begin(), out->end(), [](const TexelInterval& a, const TexelInterval& b) {
-    return a.t0 != b.t0 ? a.t0 < b.t0 : a.texel < b.texel;
-  });
-  // A primitive is visited once per ray in Embree's BVH, but drop repeats should it not be.
-  out->erase(std::unique(out->begin(), out->end(),
-                         [](const TexelInterval& a, const TexelInterval& b) {
-                           return a.texel == b.texel && a.t0 == b.t0;
-                         }),
+  sort_gather(out);
+}
+
+float TexelScene::gather_window(const Vec3& o, const Vec3& d, float tnear, float tfar, float window,
+                                std::vector<TexelInterval>* out, float cone) const {
+  out->clear();
+  float w0 = INFINITY;
+  traverse_texels(scene_, o, d, tnear, tfar, out, cone, window, &w0);
+  if (!(w0 < INFINITY)) {
+    out->clear();
+    return INFINITY;
+  }
+  // The ray was cut at most to w0 + window, never short of it; drop what starts past it.
+  const float w1 = w0 + window;
+  out->erase(std::remove_if(out->begin(), out->end(),
+                            [&](const TexelInterval& iv) { return !(iv.t0 < w1); }),
              out->end());
+  for (TexelInterval& iv : *out) iv.t1 = std::min(iv.t1, w1);
+  sort_gather(out);
+  return w0;
 }
 
 }  // namespace tressel::accel

@@ -289,12 +289,12 @@ void TexelIntegrator::march_pixel(const Vec3& eye, const Vec3& centre, const Vec
       // The pixel's next window: from the cone's next entry, one window long.
       if (s.windows_done) return;
       const float start = s.windows.empty() ? 0.0f : s.windows.back().w1;
-      const float w0 = in_.camera_scene->first_entry(eye, centre, start, INFINITY, cone_);
+      const float w0 = in_.camera_scene->gather_window(eye, centre, start, INFINITY, window,
+                                                       &s.intervals, cone_);
       if (!(w0 < INFINITY)) {
         s.windows_done = true;
         return;
       }
-      in_.camera_scene->gather(eye, centre, w0, w0 + window, &s.intervals, cone_);
       s.windows.push_back({w0, w0 + window, s.cone_boxes.size(), s.intervals.size()});
       s.cone_boxes.insert(s.cone_boxes.end(), s.intervals.begin(), s.intervals.end());
     }
@@ -325,10 +325,9 @@ void TexelIntegrator::march_ray(const Vec3& org, const Vec3& dir, float tnear, f
   const float window = window_ / glm::length(dir);
   float w0 = tnear;
   while (w0 < tfar) {
-    w0 = in_.texel_scene->first_entry(org, dir, w0, tfar);
+    w0 = in_.texel_scene->gather_window(org, dir, w0, tfar, window, &s.intervals);
     if (!(w0 < tfar)) return;
     const float w1 = std::min(tfar, w0 + window);
-    in_.texel_scene->gather(org, dir, w0, w1, &s.intervals);
     if (!march_texels(s.intervals.data(), s.intervals.size(), as_is, org, dir, steps, footprint0,
                       footprint_slope, s, knot, visit, step_end))
       return;
@@ -394,8 +393,8 @@ void TexelIntegrator::build_cache(bool progress_enabled) {
               if (auto h = in_.head_scene->intersect(x, ls.L, 0.0f, ls.tfar)) tfar = h->t, head = 0;
               double tau_all = 0, tau_others = 0;
               if (per_fibre > 0)
-                ray_optical_depths(x, ls.L, tfar, tx.volume, scratch, max_tau / per_fibre, &tau_all,
-                                   &tau_others);
+                ray_optical_depths(x, ls.L, tfar, in_.others_depth ? tx.volume : UINT32_MAX,
+                                   scratch, max_tau / per_fibre, &tau_all, &tau_others);
               float* p = slot + i * kCacheValues;
               p[0] = float(std::min(per_fibre * tau_all, max_tau));
               p[1] = float(std::min(per_fibre * tau_others, max_tau));

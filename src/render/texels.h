@@ -30,6 +30,10 @@ struct TexelInput {
   /// Cache the hair's shadow on the skin per head vertex (the texel renderer's skin);
   /// texel-shadowed strands trace the skin's shadow through fibres and need none.
   bool skin_cache = true;
+  /// Also cache the optical depth through the texels of other volumes, which
+  /// texel-shadowed strands read (the texel renderer reads only the depth through all):
+  /// without it a cache ray stops once the depth through all texels is opaque.
+  bool others_depth = true;
 };
 
 /// The cone around a pixel's centre ray that holds all its camera samples (radians per
@@ -243,7 +247,8 @@ class TexelIntegrator {
   /// and greatest value over the cell's corners to *head_range.
   Vec3 cache_lookup(uint32_t texel, int slot, const Vec3& uvs, Vec2* head_range = nullptr) const;
   /// The optical depth over (0, tfar) through all texels and through those of other
-  /// volumes than `volume`; the march stops once the latter passes max_depth.
+  /// volumes than `volume` (UINT32_MAX: every volume counts as other, and the two are
+  /// the same); the march stops once the latter passes max_depth.
   void ray_optical_depths(const Vec3& org, const Vec3& dir, float tfar, uint32_t volume, Scratch& s,
                           double max_depth, double* all, double* others) const;
   static constexpr size_t kCacheValues = 3;

@@ -109,8 +109,9 @@ struct TexelStack {
                    ? std::make_unique<accel::TexelScene>(device, texels.bounds, &texels.hulls,
                                                          render::camera_margin(sc, texels))
                    : nullptr),
-        integrator({&sc, &model.head, &texels, &head, &scene, camera.get(), camera_rays},
-                   progress) {}
+        integrator(
+            {&sc, &model.head, &texels, &head, &scene, camera.get(), camera_rays, !camera_rays},
+            progress) {}
 
   size_t bytes() const { return texels.bytes() + integrator.bytes(); }
 

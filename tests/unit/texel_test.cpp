@@ -298,3 +298,73 @@ TEST(Texel, DensityMapsKeepEveryHairAndLevelsKeepTheMean) {
     EXPECT_TRUE(ts.bounds[k].contains(c, 1e-6f));
   }
 }
+
+TEST(Texel, ClipFromPreparedFacesMatchesTheClipFromCorners) {
+  // The camera's clips use faces prepared once for the eye; they must give the same
+  // interval and end coordinates as the clip from the corners, for any direction.
+  for (uint64_t seed = 1; seed <= 4; ++seed) {
+    hair::StraightTexel tx{0, 0, 1, twisted_corners(seed)};
+    const Vec3 eye(0.4f, -0.3f, 1.7f);
+    const hair::TexelFaces faces = hair::texel_faces(tx, eye);
+    Rng rng(seed, 5);
+    int hits = 0;
+    for (int i = 0; i < 500; ++i) {
+      Vec3 target =
+          hair::texel_point(tx, Vec3(rng.uniform(), rng.uniform(), rng.uniform()) * 1.4f - 0.2f);
+      Vec3 dir = glm::normalize(target - eye);
+      hair::TexelClip a, b;
+      const bool ha = hair::clip_texel(tx, eye, dir, 0, INFINITY, &a);
+      const bool hb = hair::clip_texel(faces, dir, 0, INFINITY, &b);
+      ASSERT_EQ(ha, hb);
+      if (!ha) continue;
+      ++hits;
+      EXPECT_NEAR(a.t0, b.t0, 1e-5f);
+      EXPECT_NEAR(a.t1, b.t1, 1e-5f);
+      EXPECT_LT(glm::length(a.uvs0 - b.uvs0), 1e-4f);
+      EXPECT_LT(glm::length(a.uvs1 - b.uvs1), 1e-4f);
+    }
+    EXPECT_GT(hits, 200);  // the rays aim at and around the texel: most cross it
+  }
+}
+
+TEST(Texel, WindowedGatherIsTheFirstEntryAndTheGatherAfterIt) {
+  // gather_window finds the first entry and the window after it in one traversal, by
+  // cutting the ray as nearer entries turn up; it must equal first_entry + gather.
+  scene::Scene sc = scene::default_scene();
+  sc.hair.count = 2000;
+  accel::Device device(1);
+  scene::Model m = scene::build_model(sc, device);
+  hair::TexelSet ts = hair::make_texel_set(m.styled, m.strands, sc.hair, {0.1f, 8});
+  accel::TexelScene scene(device, ts.bounds, &ts.hulls, 0.01f);
+  Rng rng(7);
+  const Bounds3 all = [&] {
+    Bounds3 b;
+    for (const Bounds3& x : ts.bounds) b.extend(x.lo), b.extend(x.hi);
+    return b;
+  }();
+  int entered = 0;
+  std::vector<accel::TexelInterval> a, b;
+  for (int i = 0; i < 300; ++i) {
+    const Vec3 target = glm::mix(all.lo, all.hi, Vec3(rng.uniform(), rng.uniform(), rng.uniform()));
+    const Vec3 org = target + 3.0f * glm::normalize(Vec3(rng.uniform() - 0.5f, rng.uniform() - 0.5f,
+                                                         rng.uniform() - 0.5f));
+    const Vec3 dir = glm::normalize(target - org);
+    const float cone = i % 2 ? 0.002f : 0.0f, window = 0.05f + 0.2f * rng.uniform();
+    const float w0 = scene.first_entry(org, dir, 0.0f, INFINITY, cone);
+    const float v0 = scene.gather_window(org, dir, 0.0f, INFINITY, window, &b, cone);
+    ASSERT_EQ(w0, v0);
+    if (!(w0 < INFINITY)) {
+      EXPECT_TRUE(b.empty());
+      continue;
+    }
+    ++entered;
+    scene.gather(org, dir, w0, w0 + window, &a, cone);
+    ASSERT_EQ(a.size(), b.size());
+    for (size_t k = 0; k < a.size(); ++k) {
+      EXPECT_EQ(a[k].texel, b[k].texel);
+      EXPECT_FLOAT_EQ(a[k].t0, b[k].t0);
+      EXPECT_FLOAT_EQ(a[k].t1, b[k].t1);
+    }
+  }
+  EXPECT_GT(entered, 100);
+}

@@ -228,28 +228,51 @@ bool closest_callback(RTCPointQueryFunctionArguments* args) {
                                       q->mesh->positions[tri[2]]);
   Vec3 d = cp - q->p;
   float d2 = glm::dot(d, d);
-  if (d2 < q->best_d2) {
+  // Ties go to the lower triangle id, and the radius keeps a sliver of slack so that a
+  // tie is still visited: the answer does not depend on the order triangles are met in
+  // (nor so on the starting radius, below).
+  if (d2 < q->best_d2 || (d2 == q->best_d2 && args->primID < q->prim)) {
     q->best_d2 = d2;
     q->best = cp;
     q->prim = args->primID;
-    args->query->radius = std::sqrt(d2);
+    args->query->radius = std::sqrt(d2) * (1 + 1e-6f);
     return true;  // radius shrank
   }
   return false;
 }
+
+/// The last closest point found on this thread, and by which query: successive queries
+/// are mostly near each other (samples along a curve, scalp vertices in order), and the
+/// distance to a point known to be on the mesh bounds the search from the start.
+struct ClosestHint {
+  const void* owner = nullptr;
+  Vec3 point{0};
+};
+thread_local ClosestHint t_closest_hint;
 }  // namespace
 
 Vec3 MeshQuery::closest_point(const Vec3& p, uint32_t* triangle, Vec3* normal) const {
   ClosestQuery q{&mesh_, p};
-  RTCPointQuery pq;
-  pq.x = p.x;
-  pq.y = p.y;
-  pq.z = p.z;
-  pq.time = 0;
-  pq.radius = INFINITY;
-  RTCPointQueryContext ctx;
-  rtcInitPointQueryContext(&ctx);
-  rtcPointQuery(static_cast<RTCScene>(scene_), &pq, &ctx, closest_callback, &q);
+  // The search starts from the distance to the last point found on this mesh (a point
+  // on the surface, so the closest one is no farther): Embree then skips every node
+  // beyond it from the start instead of narrowing down from infinity. Should the hint be
+  // stale (another mesh at the same address), nothing is found and the search reruns.
+  float start = INFINITY;
+  if (t_closest_hint.owner == this)
+    start = glm::length(p - t_closest_hint.point) * (1 + 1e-5f) + 1e-6f * (1 + glm::length(p));
+  for (float radius : {start, INFINITY}) {
+    RTCPointQuery pq;
+    pq.x = p.x;
+    pq.y = p.y;
+    pq.z = p.z;
+    pq.time = 0;
+    pq.radius = radius;
+    RTCPointQueryContext ctx;
+    rtcInitPointQueryContext(&ctx);
+    rtcPointQuery(static_cast<RTCScene>(scene_), &pq, &ctx, closest_callback, &q);
+    if (q.best_d2 < INFINITY || radius == INFINITY) break;
+  }
+  t_closest_hint = {this, q.best};
   if (triangle) *triangle = q.prim;
   if (normal) {
     const auto& tri = mesh_.triangles[q.prim];

@@ -1,5 +1,5 @@
-// The pipeline on a real head scan (shared/data/heads/lee_perry_smith.obj,
-// CC-BY 3.0 Lee Perry-Smith). Skipped when the file is absent.
+// The pipeline on a real head scan (data/heads/lee_perry_smith.obj, CC-BY 3.0 Lee
+// Perry-Smith, shipped with the repository).
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -12,8 +12,8 @@ namespace fs = std::filesystem;
 TEST(ScannedHead, ScalpVerticesLieOnTheScannedSurface) {
   fs::path scene_file = fs::path(TRESSEL_SOURCE_DIR) / "scenes" / "scanned_head.json";
   scene::Scene sc = scene::load_scene(scene_file.string());
-  if (!fs::exists(scene::resolve_path(sc, sc.head.path)))
-    GTEST_SKIP() << "scanned head not present at " << scene::resolve_path(sc, sc.head.path);
+  ASSERT_TRUE(fs::exists(scene::resolve_path(sc, sc.head.path)))
+      << "the shipped scanned head is missing: " << scene::resolve_path(sc, sc.head.path);
   sc.hair.count = 8000;
   accel::Device device;
   scene::Model m = scene::build_model(sc, device);

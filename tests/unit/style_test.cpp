@@ -123,7 +123,8 @@ TEST(Style, HairKeepsItsClearanceOnTheProceduralHead) {
 TEST(Style, HairKeepsItsClearanceOnTheScannedHead) {
   scene::Scene sc =
       scene::load_scene(std::string(TRESSEL_SOURCE_DIR) + "/scenes/scanned_head.json");
-  if (!std::ifstream(scene::resolve_path(sc, sc.head.path))) GTEST_SKIP() << "scanned head absent";
+  ASSERT_TRUE(std::ifstream(scene::resolve_path(sc, sc.head.path)).good())
+      << "the shipped scanned head is missing: " << scene::resolve_path(sc, sc.head.path);
   sc.hair.count = 12000;
   expect_outside(model_of(sc), sc, "scanned head");
 }

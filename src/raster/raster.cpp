@@ -374,6 +374,120 @@ Prism tessellate(const hair::Strands& strands, size_t h, float tolerance) {
   return p;
 }
 
+namespace {
+
+/// The draw's vertex arrays: the hair's prisms (indexed) and the head's triangles.
+struct Geometry {
+  std::vector<Vertex> hair;
+  std::vector<uint32_t> hair_indices;
+  std::vector<Vertex> head;
+  Bounds3 box;  ///< of everything drawn
+};
+
+Geometry build_geometry(const RasterInput& in, const Vec3& eye, float pixel_angle,
+                        RasterStats* stats) {
+  const scene::Scene& sc = *in.scene;
+  Geometry g;
+  std::vector<Vertex>& hv = g.hair;
+  std::vector<uint32_t>& hi = g.hair_indices;
+  Bounds3& box = g.box;
+  const hair::Strands& st = *in.strands;
+  for (size_t h = 0; h < st.size(); ++h) {
+    const Vec3 root = st.points[st.offset[h]];
+    // A quarter pixel where the hair is, but no finer than its own radius.
+    float tol = std::max(0.25f * pixel_angle * glm::length(root - eye), st.radius[st.offset[h]]);
+    Prism p = tessellate(st, h, tol);
+    Vec3 color = h < st.color.size() && st.color[h].x >= 0 ? st.color[h] : sc.material.hair.color;
+    const uint32_t base = uint32_t(hv.size());
+    const size_t rings = p.tangents.size();
+    for (size_t k = 0; k < rings; ++k)
+      for (int j = 0; j < 4; ++j) {
+        hv.push_back({p.corners[4 * k + j], p.tangents[k], color});
+        box.extend(p.corners[4 * k + j]);
+      }
+    for (uint32_t k = 0; k + 1 < rings; ++k)
+      for (uint32_t j = 0; j < 4; ++j) {
+        uint32_t a = base + 4 * k + j, b = base + 4 * k + (j + 1) % 4;
+        uint32_t c = b + 4, d = a + 4;
+        hi.insert(hi.end(), {a, b, c, a, c, d});
+      }
+    stats->hair_rings += rings;
+  }
+  std::vector<Vertex>& mv = g.head;
+  const TriMesh& head = *in.head;
+  const bool smooth = head.normals.size() == head.positions.size();
+  for (size_t t = 0; t < head.triangles.size(); ++t) {
+    const auto& tri = head.triangles[t];
+    Vec3 ng = glm::cross(head.positions[tri[1]] - head.positions[tri[0]],
+                         head.positions[tri[2]] - head.positions[tri[0]]);
+    Vec3 color = head.face_colors.empty() ? sc.material.skin.color : head.face_colors[t];
+    for (int k = 0; k < 3; ++k) {
+      mv.push_back({head.positions[tri[k]], smooth ? head.normals[tri[k]] : ng, color});
+      box.extend(head.positions[tri[k]]);
+    }
+  }
+  return g;
+}
+
+/// The lights, eye and Kajiya-Kay material as the shaders' uniforms.
+void set_shading_uniforms(GLuint program, const scene::Scene& sc) {
+  const Vec3 eye = sc.camera.position;
+  auto loc = [&](const char* n) { return glGetUniformLocation(program, n); };
+  const int nl = std::min<int>(8, int(sc.lights.size()));
+  std::vector<float> lights(size_t(4) * 8, 0.0f), colors(size_t(3) * 8, 0.0f);
+  for (int i = 0; i < nl; ++i) {
+    const scene::Light& l = sc.lights[size_t(i)];
+    Vec4 v = l.type == scene::LightType::directional ? Vec4(glm::normalize(l.direction), 0)
+                                                     : Vec4(l.position, 1);
+    Vec3 c = l.color * l.intensity;
+    for (int k = 0; k < 4; ++k) lights[size_t(4 * i + k)] = v[k];
+    for (int k = 0; k < 3; ++k) colors[size_t(3 * i + k)] = c[k];
+  }
+  glUniform1i(loc("u_nlights"), nl);
+  glUniform4fv(loc("u_light"), 8, lights.data());
+  glUniform3fv(loc("u_light_color"), 8, colors.data());
+  glUniform3fv(loc("u_eye"), 1, glm::value_ptr(eye));
+  glUniform3fv(loc("u_ambient"), 1, glm::value_ptr(sc.render.ambient));
+  glUniform3fv(loc("u_spec"), 1, glm::value_ptr(sc.material.hair.specular_color));
+  glUniform1f(loc("u_kd"), sc.material.hair.kd);
+  glUniform1f(loc("u_ks"), sc.material.hair.ks);
+  glUniform1f(loc("u_exp"), sc.material.hair.exponent);
+}
+
+/// The ray tracer's pinhole as a GL projection, near and far around the scene's box.
+glm::mat4 projection(const scene::Scene& sc, const Bounds3& box, int W, int H) {
+  const Vec3 eye = sc.camera.position;
+  float near = INFINITY, far = 0;
+  for (int k = 0; k < 8; ++k) {
+    Vec3 c(k & 1 ? box.hi.x : box.lo.x, k & 2 ? box.hi.y : box.lo.y, k & 4 ? box.hi.z : box.lo.z);
+    float d = glm::length(c - eye);
+    far = std::max(far, d);
+  }
+  near = std::max(1e-3f, 0.02f * far);
+  if (box.contains(eye)) near = 1e-3f;
+  far = std::max(far * 1.01f, near * 2);
+  return glm::perspective(radians(sc.camera.fov_y), float(W) / float(H), near, far);
+}
+
+/// Adds one pass's resolved colour (RGBA) and hair coverage to accum (5 floats a pixel,
+/// top row first).
+void accumulate(Target& target, std::vector<float>* pixels, std::vector<float>* accum) {
+  const int W = target.w, H = target.h;
+  target.read(0, pixels);
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x) {
+      const float* s = &(*pixels)[(size_t(H - 1 - y) * W + x) * 4];
+      float* a = &(*accum)[(size_t(y) * W + x) * 5];
+      for (int k = 0; k < 4; ++k) a[k] += s[k];
+    }
+  target.read(1, pixels);
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x)
+      (*accum)[(size_t(y) * W + x) * 5 + 4] += (*pixels)[(size_t(H - 1 - y) * W + x) * 4];
+}
+
+}  // namespace
+
 Image render(const RasterInput& in, RasterStats* stats_out, bool progress_enabled) {
   const scene::Scene& sc = *in.scene;
   const int W = sc.render.width, H = sc.render.height;
@@ -398,85 +512,21 @@ Image render(const RasterInput& in, RasterStats* stats_out, bool progress_enable
   auto t1 = Clock::now();
   const Vec3 eye = sc.camera.position;
   const float pixel_angle = 2.0f * std::tan(radians(sc.camera.fov_y) * 0.5f) / float(H);
-  Bounds3 box;
-  std::vector<Vertex> hv;
-  std::vector<uint32_t> hi;
-  const hair::Strands& st = *in.strands;
-  for (size_t h = 0; h < st.size(); ++h) {
-    const Vec3 root = st.points[st.offset[h]];
-    // A quarter pixel where the hair is, but no finer than its own radius.
-    float tol = std::max(0.25f * pixel_angle * glm::length(root - eye), st.radius[st.offset[h]]);
-    Prism p = tessellate(st, h, tol);
-    Vec3 color = h < st.color.size() && st.color[h].x >= 0 ? st.color[h] : sc.material.hair.color;
-    const uint32_t base = uint32_t(hv.size());
-    const size_t rings = p.tangents.size();
-    for (size_t k = 0; k < rings; ++k)
-      for (int j = 0; j < 4; ++j) {
-        hv.push_back({p.corners[4 * k + j], p.tangents[k], color});
-        box.extend(p.corners[4 * k + j]);
-      }
-    for (uint32_t k = 0; k + 1 < rings; ++k)
-      for (uint32_t j = 0; j < 4; ++j) {
-        uint32_t a = base + 4 * k + j, b = base + 4 * k + (j + 1) % 4;
-        uint32_t c = b + 4, d = a + 4;
-        hi.insert(hi.end(), {a, b, c, a, c, d});
-      }
-    stats.hair_rings += rings;
-  }
-  std::vector<Vertex> mv;
-  const TriMesh& head = *in.head;
-  const bool smooth = head.normals.size() == head.positions.size();
-  for (size_t t = 0; t < head.triangles.size(); ++t) {
-    const auto& tri = head.triangles[t];
-    Vec3 ng = glm::cross(head.positions[tri[1]] - head.positions[tri[0]],
-                         head.positions[tri[2]] - head.positions[tri[0]]);
-    Vec3 color = head.face_colors.empty() ? sc.material.skin.color : head.face_colors[t];
-    for (int k = 0; k < 3; ++k) {
-      mv.push_back({head.positions[tri[k]], smooth ? head.normals[tri[k]] : ng, color});
-      box.extend(head.positions[tri[k]]);
-    }
-  }
-  stats.triangles = hi.size() / 3 + mv.size() / 3;
-  Mesh hair_mesh(hv, &hi), head_mesh(mv, nullptr);
-  hv = {}, hi = {}, mv = {};
+  Geometry geo = build_geometry(in, eye, pixel_angle, &stats);
+  const Bounds3& box = geo.box;
+  stats.triangles = geo.hair_indices.size() / 3 + geo.head.size() / 3;
+  Mesh hair_mesh(geo.hair, &geo.hair_indices), head_mesh(geo.head, nullptr);
+  geo.hair = {}, geo.hair_indices = {}, geo.head = {};
   stats.tessellate_seconds = since(t1);
 
   // Camera: the ray tracer's pinhole, with near and far planes around the scene.
-  float near = INFINITY, far = 0;
-  for (int k = 0; k < 8; ++k) {
-    Vec3 c(k & 1 ? box.hi.x : box.lo.x, k & 2 ? box.hi.y : box.lo.y, k & 4 ? box.hi.z : box.lo.z);
-    float d = glm::length(c - eye);
-    far = std::max(far, d);
-  }
-  near = std::max(1e-3f, 0.02f * far);
-  if (box.contains(eye)) near = 1e-3f;
-  far = std::max(far * 1.01f, near * 2);
   const glm::mat4 view = glm::lookAt(eye, sc.camera.look_at, sc.camera.up);
-  const glm::mat4 proj0 =
-      glm::perspective(radians(sc.camera.fov_y), float(W) / float(H), near, far);
+  const glm::mat4 proj0 = projection(sc, box, W, H);
 
   Target target(W, H, samples);
   glUseProgram(program);
+  set_shading_uniforms(program, sc);
   auto loc = [&](const char* n) { return glGetUniformLocation(program, n); };
-  const int nl = std::min<int>(8, int(sc.lights.size()));
-  std::vector<float> lights(size_t(4) * 8, 0.0f), colors(size_t(3) * 8, 0.0f);
-  for (int i = 0; i < nl; ++i) {
-    const scene::Light& l = sc.lights[size_t(i)];
-    Vec4 v = l.type == scene::LightType::directional ? Vec4(glm::normalize(l.direction), 0)
-                                                     : Vec4(l.position, 1);
-    Vec3 c = l.color * l.intensity;
-    for (int k = 0; k < 4; ++k) lights[size_t(4 * i + k)] = v[k];
-    for (int k = 0; k < 3; ++k) colors[size_t(3 * i + k)] = c[k];
-  }
-  glUniform1i(loc("u_nlights"), nl);
-  glUniform4fv(loc("u_light"), 8, lights.data());
-  glUniform3fv(loc("u_light_color"), 8, colors.data());
-  glUniform3fv(loc("u_eye"), 1, glm::value_ptr(eye));
-  glUniform3fv(loc("u_ambient"), 1, glm::value_ptr(sc.render.ambient));
-  glUniform3fv(loc("u_spec"), 1, glm::value_ptr(sc.material.hair.specular_color));
-  glUniform1f(loc("u_kd"), sc.material.hair.kd);
-  glUniform1f(loc("u_ks"), sc.material.hair.ks);
-  glUniform1f(loc("u_exp"), sc.material.hair.exponent);
   glEnable(GL_DEPTH_TEST);
   glDepthFunc(GL_LESS);
   glEnable(GL_MULTISAMPLE);
@@ -522,17 +572,7 @@ Image render(const RasterInput& in, RasterStats* stats_out, bool progress_enable
     hair_mesh.draw();
     glDisable(GL_CULL_FACE);
     check_gl("drawing");
-    target.read(0, &pixels);
-    for (int y = 0; y < H; ++y)
-      for (int x = 0; x < W; ++x) {
-        const float* s = &pixels[(size_t(H - 1 - y) * W + x) * 4];
-        float* a = &accum[(size_t(y) * W + x) * 5];
-        for (int k = 0; k < 4; ++k) a[k] += s[k];
-      }
-    target.read(1, &pixels);
-    for (int y = 0; y < H; ++y)
-      for (int x = 0; x < W; ++x)
-        accum[(size_t(y) * W + x) * 5 + 4] += pixels[(size_t(H - 1 - y) * W + x) * 4];
+    accumulate(target, &pixels, &accum);
     progress.advance();
   }
   glFinish();

@@ -28,56 +28,59 @@ int index_of(const std::array<uint32_t, 4>& q, uint32_t v) {
   return -1;
 }
 
-}  // namespace
+/// One group's quads and their adjacency, with the steps of METHOD §3 that turn them
+/// into a rectangular array, each throwing a located InputError when the group is not
+/// one.
+struct GroupTopology {
+  const std::vector<std::array<uint32_t, 4>>& quads;
+  const std::vector<uint32_t>& ids;
+  const Describe& describe;
+  const std::string G;  ///< "group 'name'", for messages
+  size_t n;
+  std::map<uint32_t, std::vector<size_t>> at_vertex;  ///< the group's quads at each vertex
+  std::map<Edge, std::vector<size_t>> at_edge;        ///< the quads on each edge
 
-GroupArray reorganize(const std::string& name, const std::vector<std::array<uint32_t, 4>>& quads,
-                      const std::vector<uint32_t>& ids, const Describe& describe) {
-  TRESSEL_CHECK(quads.size() == ids.size(), "quads and ids differ in size");
-  const std::string G = "group '" + name + "'";
-  if (quads.empty()) throw InputError(G + " has no quads");
-  const size_t n = quads.size();
-  for (size_t k = 0; k < n; ++k) {
-    std::set<uint32_t> distinct(quads[k].begin(), quads[k].end());
-    if (distinct.size() != 4)
-      throw InputError(G + ": " + describe.quad(ids[k]) + " repeats a vertex");
+  /// Step 1: the quads of the group at each vertex, and the edges between quads.
+  GroupTopology(const std::string& name, const std::vector<std::array<uint32_t, 4>>& q,
+                const std::vector<uint32_t>& i, const Describe& d)
+      : quads(q), ids(i), describe(d), G("group '" + name + "'"), n(q.size()) {
+    for (size_t k = 0; k < n; ++k)
+      for (int e = 0; e < 4; ++e) {
+        at_vertex[quads[k][e]].push_back(k);
+        at_edge[edge_key(quads[k][e], quads[k][(e + 1) % 4])].push_back(k);
+      }
+    for (const auto& [e, list] : at_edge) {
+      if (list.size() > 2)
+        throw InputError(G + ": the edge between " + describe.vertex(e.first) + " and " +
+                         describe.vertex(e.second) + " is shared by " +
+                         std::to_string(list.size()) + " of its quads");
+      if (list.size() == 2 && list[0] == list[1])
+        throw InputError(G + ": " + describe.quad(ids[list[0]]) + " uses an edge twice");
+    }
+    {
+      std::map<std::array<uint32_t, 4>, size_t> seen;
+      for (size_t k = 0; k < n; ++k) {
+        auto s = quads[k];
+        std::sort(s.begin(), s.end());
+        auto [it, fresh] = seen.emplace(s, k);
+        if (!fresh)
+          throw InputError(G + ": " + describe.quad(ids[k]) + " and " +
+                           describe.quad(ids[it->second]) + " have the same vertices");
+      }
+    }
   }
 
-  // Step 1: the quads of the group at each vertex; and the edges between quads.
-  std::map<uint32_t, std::vector<size_t>> at_vertex;
-  std::map<Edge, std::vector<size_t>> at_edge;
-  for (size_t k = 0; k < n; ++k)
-    for (int e = 0; e < 4; ++e) {
-      at_vertex[quads[k][e]].push_back(k);
-      at_edge[edge_key(quads[k][e], quads[k][(e + 1) % 4])].push_back(k);
-    }
-  for (const auto& [e, list] : at_edge) {
-    if (list.size() > 2)
-      throw InputError(G + ": the edge between " + describe.vertex(e.first) + " and " +
-                       describe.vertex(e.second) + " is shared by " + std::to_string(list.size()) +
-                       " of its quads");
-    if (list.size() == 2 && list[0] == list[1])
-      throw InputError(G + ": " + describe.quad(ids[list[0]]) + " uses an edge twice");
-  }
-  {
-    std::map<std::array<uint32_t, 4>, size_t> seen;
-    for (size_t k = 0; k < n; ++k) {
-      auto s = quads[k];
-      std::sort(s.begin(), s.end());
-      auto [it, fresh] = seen.emplace(s, k);
-      if (!fresh)
-        throw InputError(G + ": " + describe.quad(ids[k]) + " and " +
-                         describe.quad(ids[it->second]) + " have the same vertices");
-    }
-  }
-  auto neighbour = [&](size_t k, uint32_t a, uint32_t b) -> long {
-    const auto& list = at_edge[edge_key(a, b)];
-    for (size_t other : list)
+  /// The quad across edge (a, b) from quad k, or -1.
+  long neighbour(size_t k, uint32_t a, uint32_t b) const {
+    auto it = at_edge.find(edge_key(a, b));
+    if (it == at_edge.end()) return -1;
+    for (size_t other : it->second)
       if (other != k) return long(other);
     return -1;
-  };
+  }
 
-  // Connectivity: one piece.
-  {
+  /// Connectivity: one piece.
+  void check_one_piece() const {
     std::vector<int> piece(n, -1);
     int pieces = 0;
     for (size_t s = 0; s < n; ++s) {
@@ -99,8 +102,8 @@ GroupArray reorganize(const std::string& name, const std::vector<std::array<uint
     }
   }
 
-  // Holes: the boundary edges (used by one quad) must form a single loop.
-  {
+  /// Holes: the boundary edges (used by one quad) must form a single loop.
+  void check_no_hole() const {
     std::map<uint32_t, std::vector<uint32_t>> boundary;
     for (const auto& [e, list] : at_edge)
       if (list.size() == 1)
@@ -111,7 +114,7 @@ GroupArray reorganize(const std::string& name, const std::vector<std::array<uint
     while (!stack.empty()) {
       uint32_t v = stack.back();
       stack.pop_back();
-      for (uint32_t w : boundary[v])
+      for (uint32_t w : boundary.at(v))
         if (reached.insert(w).second) stack.push_back(w);
     }
     if (reached.size() != boundary.size()) {
@@ -123,102 +126,132 @@ GroupArray reorganize(const std::string& name, const std::vector<std::array<uint
           break;
         }
       bool reached_has_corner = false;
-      for (uint32_t v : reached) reached_has_corner |= at_vertex[v].size() == 1;
+      for (uint32_t v : reached) reached_has_corner |= at_vertex.at(v).size() == 1;
       uint32_t inner = reached_has_corner ? other : *reached.begin();
       throw InputError(G + " has a hole: its boundary through " + describe.vertex(inner) +
                        " is not part of its outline");
     }
   }
 
-  // Steps 2-3: classify the group's vertices by how many of their quads are in it.
-  std::vector<uint32_t> corners;
-  for (const auto& [v, list] : at_vertex) {
-    size_t c = list.size();
-    if (c == 3 || c > 4)
-      throw InputError(G + " is not a rectangular array: " + describe.vertex(v) + " has " +
-                       std::to_string(c) +
-                       " of its quads in the group (1 = corner, 2 = border, 4 = interior)");
-    if (c == 1) corners.push_back(v);
+  /// Steps 2-3: classify the group's vertices by how many of their quads are in it; the
+  /// four corners.
+  std::vector<uint32_t> corners() const {
+    std::vector<uint32_t> corners;
+    for (const auto& [v, list] : at_vertex) {
+      size_t c = list.size();
+      if (c == 3 || c > 4)
+        throw InputError(G + " is not a rectangular array: " + describe.vertex(v) + " has " +
+                         std::to_string(c) +
+                         " of its quads in the group (1 = corner, 2 = border, 4 = interior)");
+      if (c == 1) corners.push_back(v);
+    }
+    if (corners.size() != 4)
+      throw InputError(G + " is not a rectangular array: it has " + std::to_string(corners.size()) +
+                       " corners (vertices with one of its quads), a rectangle has 4");
+    return corners;
   }
-  if (corners.size() != 4)
-    throw InputError(G + " is not a rectangular array: it has " + std::to_string(corners.size()) +
-                     " corners (vertices with one of its quads), a rectangle has 4");
 
-  // Step 4: from a corner quad walk along one direction to the next corner: the first row.
-  const uint32_t a = corners[0];
-  const size_t q0 = at_vertex[a][0];
-  std::vector<std::vector<std::pair<size_t, Frame>>> rows;
-  std::vector<int> visited(n, 0);
-  Frame f0{index_of(quads[q0], a), 1};
-  auto walk_row = [&](size_t start, Frame f) {
-    std::vector<std::pair<size_t, Frame>> row{{start, f}};
-    ++visited[start];
+  /// Steps 4-5: from a corner quad walk along one direction to the next corner (the
+  /// first row), then row by row, each as long as the first; every quad placed.
+  std::vector<std::vector<std::pair<size_t, Frame>>> walk_rows(uint32_t corner) const {
+    const uint32_t a = corner;
+    const size_t q0 = at_vertex.at(a)[0];
+    std::vector<std::vector<std::pair<size_t, Frame>>> rows;
+    std::vector<int> visited(n, 0);
+    Frame f0{index_of(quads[q0], a), 1};
+    auto walk_row = [&](size_t start, Frame f) {
+      std::vector<std::pair<size_t, Frame>> row{{start, f}};
+      ++visited[start];
+      for (;;) {
+        auto [k, fr] = row.back();
+        uint32_t x = quads[k][fr.local(1)], y = quads[k][fr.local(2)];  // the +column edge
+        long m = neighbour(k, x, y);
+        if (m < 0) break;
+        int ix = index_of(quads[m], x), iy = index_of(quads[m], y);
+        Frame fm{ix, iy == (ix + 3) % 4 ? 1 : -1};
+        if (visited[m]++)
+          throw InputError(G + " is not a rectangular array: walking its row " +
+                           std::to_string(rows.size()) + " comes back to " + describe.quad(ids[m]));
+        row.push_back({size_t(m), fm});
+      }
+      return row;
+    };
+    rows.push_back(walk_row(q0, f0));
+    // Step 5: row by row, each as long as the first.
     for (;;) {
-      auto [k, fr] = row.back();
-      uint32_t x = quads[k][fr.local(1)], y = quads[k][fr.local(2)];  // the +column edge
+      auto [k, fr] = rows.back().front();
+      uint32_t x = quads[k][fr.local(3)], y = quads[k][fr.local(2)];  // the +row edge, (1,0)-(1,1)
       long m = neighbour(k, x, y);
       if (m < 0) break;
       int ix = index_of(quads[m], x), iy = index_of(quads[m], y);
-      Frame fm{ix, iy == (ix + 3) % 4 ? 1 : -1};
-      if (visited[m]++)
-        throw InputError(G + " is not a rectangular array: walking its row " +
-                         std::to_string(rows.size()) + " comes back to " + describe.quad(ids[m]));
-      row.push_back({size_t(m), fm});
+      Frame fm{ix, iy == (ix + 1) % 4 ? 1 : -1};
+      if (visited[m])
+        throw InputError(G + " is not a rectangular array: its rows wrap around to " +
+                         describe.quad(ids[m]));
+      rows.push_back(walk_row(size_t(m), fm));
+      if (rows.back().size() != rows[0].size())
+        throw InputError(G + " is not a rectangular array: row " + std::to_string(rows.size() - 1) +
+                         " (from " + describe.quad(ids[m]) + ") has " +
+                         std::to_string(rows.back().size()) + " quads, row 0 has " +
+                         std::to_string(rows[0].size()));
     }
-    return row;
-  };
-  rows.push_back(walk_row(q0, f0));
-  // Step 5: row by row, each as long as the first.
-  for (;;) {
-    auto [k, fr] = rows.back().front();
-    uint32_t x = quads[k][fr.local(3)], y = quads[k][fr.local(2)];  // the +row edge, (1,0)-(1,1)
-    long m = neighbour(k, x, y);
-    if (m < 0) break;
-    int ix = index_of(quads[m], x), iy = index_of(quads[m], y);
-    Frame fm{ix, iy == (ix + 1) % 4 ? 1 : -1};
-    if (visited[m])
-      throw InputError(G + " is not a rectangular array: its rows wrap around to " +
-                       describe.quad(ids[m]));
-    rows.push_back(walk_row(size_t(m), fm));
-    if (rows.back().size() != rows[0].size())
-      throw InputError(G + " is not a rectangular array: row " + std::to_string(rows.size() - 1) +
-                       " (from " + describe.quad(ids[m]) + ") has " +
-                       std::to_string(rows.back().size()) + " quads, row 0 has " +
-                       std::to_string(rows[0].size()));
-  }
-  size_t placed = 0;
-  for (const auto& r : rows) placed += r.size();
-  if (placed != n)
-    for (size_t k = 0; k < n; ++k)
-      if (!visited[k])
-        throw InputError(G + " is not a rectangular array: " + describe.quad(ids[k]) +
-                         " is not reached by walking its rows");
-
-  // Step 6: the (rows+1) x (cols+1) vertex array; every quad must agree with its neighbours.
-  GroupArray g;
-  g.name = name;
-  g.rows = int(rows.size());
-  g.cols = int(rows[0].size());
-  const int C = g.cols + 1;
-  g.vertices.assign(size_t(g.rows + 1) * C, UINT32_MAX);
-  g.quads.resize(size_t(g.rows) * g.cols);
-  static const int corner_r[4] = {0, 0, 1, 1}, corner_c[4] = {0, 1, 1, 0};
-  for (int r = 0; r < g.rows; ++r)
-    for (int c = 0; c < g.cols; ++c) {
-      auto [k, fr] = rows[r][c];
-      g.quads[size_t(r) * g.cols + c] = ids[k];
-      for (int kk = 0; kk < 4; ++kk) {
-        uint32_t& slot = g.vertices[size_t(r + corner_r[kk]) * C + c + corner_c[kk]];
-        uint32_t v = quads[k][fr.local(kk)];
-        if (slot != UINT32_MAX && slot != v)
+    size_t placed = 0;
+    for (const auto& r : rows) placed += r.size();
+    if (placed != n)
+      for (size_t k = 0; k < n; ++k)
+        if (!visited[k])
           throw InputError(G + " is not a rectangular array: " + describe.quad(ids[k]) +
-                           " at row " + std::to_string(r) + ", column " + std::to_string(c) +
-                           " disagrees with its neighbours on a shared vertex (" +
-                           describe.vertex(v) + " vs " + describe.vertex(slot) + ")");
-        slot = v;
+                           " is not reached by walking its rows");
+    return rows;
+  }
+
+  /// Step 6: the (rows+1) x (cols+1) vertex array; every quad must agree with its
+  /// neighbours.
+  GroupArray vertex_array(const std::string& name,
+                          const std::vector<std::vector<std::pair<size_t, Frame>>>& rows) const {
+    GroupArray g;
+    g.name = name;
+    g.rows = int(rows.size());
+    g.cols = int(rows[0].size());
+    const int C = g.cols + 1;
+    g.vertices.assign(size_t(g.rows + 1) * C, UINT32_MAX);
+    g.quads.resize(size_t(g.rows) * g.cols);
+    static const int corner_r[4] = {0, 0, 1, 1}, corner_c[4] = {0, 1, 1, 0};
+    for (int r = 0; r < g.rows; ++r)
+      for (int c = 0; c < g.cols; ++c) {
+        auto [k, fr] = rows[r][c];
+        g.quads[size_t(r) * g.cols + c] = ids[k];
+        for (int kk = 0; kk < 4; ++kk) {
+          uint32_t& slot = g.vertices[size_t(r + corner_r[kk]) * C + c + corner_c[kk]];
+          uint32_t v = quads[k][fr.local(kk)];
+          if (slot != UINT32_MAX && slot != v)
+            throw InputError(G + " is not a rectangular array: " + describe.quad(ids[k]) +
+                             " at row " + std::to_string(r) + ", column " + std::to_string(c) +
+                             " disagrees with its neighbours on a shared vertex (" +
+                             describe.vertex(v) + " vs " + describe.vertex(slot) + ")");
+          slot = v;
+        }
       }
-    }
-  return g;
+    return g;
+  }
+};
+
+}  // namespace
+
+GroupArray reorganize(const std::string& name, const std::vector<std::array<uint32_t, 4>>& quads,
+                      const std::vector<uint32_t>& ids, const Describe& describe) {
+  TRESSEL_CHECK(quads.size() == ids.size(), "quads and ids differ in size");
+  const std::string G = "group '" + name + "'";
+  if (quads.empty()) throw InputError(G + " has no quads");
+  for (size_t k = 0; k < quads.size(); ++k) {
+    std::set<uint32_t> distinct(quads[k].begin(), quads[k].end());
+    if (distinct.size() != 4)
+      throw InputError(G + ": " + describe.quad(ids[k]) + " repeats a vertex");
+  }
+  GroupTopology topo(name, quads, ids, describe);
+  topo.check_one_piece();
+  topo.check_no_hole();
+  return topo.vertex_array(name, topo.walk_rows(topo.corners()[0]));
 }
 
 void orient(GroupArray& g, const std::vector<Vec3>& P, const Vec3& center) {

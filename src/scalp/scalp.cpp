@@ -228,24 +228,17 @@ ObjScalp read_scalp_obj(const std::string& path) {
   return o;
 }
 
-}  // namespace
-
-Scalp build_scalp(const ScalpParams& params, const accel::MeshQuery& head) {
-  if (params.subdivisions < 1 || params.subdivisions > 256)
-    throw InputError("scalp subdivisions must be in [1, 256] (got " +
-                     std::to_string(params.subdivisions) + ")");
-  Scalp s;
-  s.center = params.center;
-  ObjScalp obj;
-  const bool from_obj = !params.obj.empty();
-  if (from_obj) {
-    obj = read_scalp_obj(params.obj);
+/// The scalp's vertices: the OBJ's own, or the cube-sphere's projected onto the head
+/// (METHOD §2.2), with their directions from the centre and the head's normals.
+void place_vertices(Scalp& s, const ScalpParams& params, const accel::MeshQuery& head,
+                    const ObjScalp* obj) {
+  if (obj) {
     s.sphere.n = 0;
-    s.sphere.positions = obj.positions;
-    s.sphere.quads = obj.quads;
-    s.sphere.coords.assign(obj.quads.size(), QuadCoord{-1, 0, 0});
-    const size_t nv = obj.positions.size();
-    s.positions = obj.positions;
+    s.sphere.positions = obj->positions;
+    s.sphere.quads = obj->quads;
+    s.sphere.coords.assign(obj->quads.size(), QuadCoord{-1, 0, 0});
+    const size_t nv = obj->positions.size();
+    s.positions = obj->positions;
     s.directions.resize(nv);
     s.normals.resize(nv);
     s.projected.assign(nv, 1);
@@ -277,13 +270,17 @@ Scalp build_scalp(const ScalpParams& params, const accel::MeshQuery& head) {
       }
     }
   }
-  const size_t nq = s.sphere.quads.size(), nv = s.positions.size();
+}
 
-  // Groups: quad lists from the layout or the OBJ, reorganized into arrays.
-  std::vector<std::pair<std::string, std::vector<uint32_t>>> lists;
+using QuadLists = std::vector<std::pair<std::string, std::vector<uint32_t>>>;
+
+/// Each group's quads: the OBJ's groups, or the layout's rectangles of cells.
+QuadLists group_lists(const Scalp& s, const ScalpParams& params, const ObjScalp* obj) {
+  const size_t nq = s.sphere.quads.size();
+  QuadLists lists;
   std::vector<std::string> problems;
-  if (from_obj) {
-    lists = obj.groups;
+  if (obj) {
+    lists = obj->groups;
   } else {
     const int n = s.sphere.n;
     std::map<std::tuple<int, int, int>, uint32_t> cell;
@@ -308,6 +305,14 @@ Scalp build_scalp(const ScalpParams& params, const accel::MeshQuery& head) {
     }
   }
   if (!problems.empty()) throw InputError(problems);
+  return lists;
+}
+
+/// The groups as rectangular arrays (METHOD §3): no quad in two groups, each group
+/// reorganized and oriented.
+void make_groups(Scalp& s, const QuadLists& lists) {
+  const size_t nq = s.sphere.quads.size();
+  std::vector<std::string> problems;
   s.quad_group.assign(nq, -1);
   Describe describe;
   describe.quad = [&](uint32_t q) { return s.describe_quad(q); };
@@ -340,8 +345,12 @@ Scalp build_scalp(const ScalpParams& params, const accel::MeshQuery& head) {
     }
   }
   if (!problems.empty()) throw InputError(problems);
+}
 
-  // NoHair (METHOD §2.4).
+/// NoHair (METHOD §2.4): listed vertices, spheres, groups and the OBJ's NoHair group.
+void mark_no_hair(Scalp& s, const ScalpParams& params, const std::vector<uint32_t>& obj_no_hair) {
+  const size_t nv = s.positions.size();
+  std::vector<std::string> problems;
   s.no_hair.assign(nv, 0);
   for (int64_t v : params.no_hair.vertices) {
     if (v < 0 || size_t(v) >= nv)
@@ -366,10 +375,15 @@ Scalp build_scalp(const ScalpParams& params, const accel::MeshQuery& head) {
     }
     for (uint32_t v : it->vertices) s.no_hair[v] = 1;
   }
-  for (uint32_t v : obj.no_hair_vertices) s.no_hair[v] = 1;
+  for (uint32_t v : obj_no_hair) s.no_hair[v] = 1;
   if (!problems.empty()) throw InputError(problems);
+}
 
-  // Hair quads, and the checks a real head needs.
+/// The quads that grow hair, with the checks a real head needs (rays that miss it,
+/// quads that fold over, badly shaped quads).
+void choose_hair_quads(Scalp& s, const ScalpParams& params) {
+  const size_t nq = s.sphere.quads.size(), nv = s.positions.size();
+  std::vector<std::string> problems;
   constexpr size_t kListedMisses = 5;
   size_t missed_vertices = 0, missed_listed = 0, missed_quads = 0, folded_quads = 0;
   std::vector<uint8_t> missed(nv, 0);
@@ -417,71 +431,92 @@ Scalp build_scalp(const ScalpParams& params, const accel::MeshQuery& head) {
   char center[96];
   std::snprintf(center, sizeof center, "[%g, %g, %g]", s.center.x, s.center.y, s.center.z);
   if (missed_vertices > 0)
-    problems.push_back(
-        "scalp: in all, " + std::to_string(missed_vertices) + " vertices of " +
-        std::to_string(missed_quads) + " hair quads project past the head" +
-        (missed_listed > kListedMisses ? " (the first " + std::to_string(kListedMisses) +
-                                               " are listed)"
-                                         : std::string()) +
-        ": the sphere's rays from /scalp/center " + center +
-        " miss the head; move /scalp/center inside the head, or move the head "
-        "(/head/transform) around it");
+    problems.push_back("scalp: in all, " + std::to_string(missed_vertices) + " vertices of " +
+                       std::to_string(missed_quads) + " hair quads project past the head" +
+                       (missed_listed > kListedMisses
+                            ? " (the first " + std::to_string(kListedMisses) + " are listed)"
+                            : std::string()) +
+                       ": the sphere's rays from /scalp/center " + center +
+                       " miss the head; move /scalp/center inside the head, or move the head "
+                       "(/head/transform) around it");
   if (folded_quads > kListedMisses)
     problems.push_back("scalp: in all, " + std::to_string(folded_quads) +
                        " hair quads fold over (the first " + std::to_string(kListedMisses) +
                        " are listed): is /scalp/center " + center + " inside the head?");
   if (!problems.empty()) throw InputError(problems);
+}
+
+}  // namespace
+
+Scalp build_scalp(const ScalpParams& params, const accel::MeshQuery& head) {
+  if (params.subdivisions < 1 || params.subdivisions > 256)
+    throw InputError("scalp subdivisions must be in [1, 256] (got " +
+                     std::to_string(params.subdivisions) + ")");
+  Scalp s;
+  s.center = params.center;
+  const bool from_obj = !params.obj.empty();
+  ObjScalp obj;
+  if (from_obj) obj = read_scalp_obj(params.obj);
+  place_vertices(s, params, head, from_obj ? &obj : nullptr);
+  make_groups(s, group_lists(s, params, from_obj ? &obj : nullptr));
+  mark_no_hair(s, params, obj.no_hair_vertices);
+  choose_hair_quads(s, params);
   return s;
 }
 
 void write_scalp_obj(const std::string& path, const Scalp& s, AtomicOutputs* outputs) {
-  write_file_atomically(path, false, [&](std::ostream& out) {
-    out << "# Tressel scalp: " << s.positions.size() << " vertices, " << s.sphere.quads.size()
-        << " quads, " << s.groups.size() << " groups.\n"
-        << "# Edit the groups (g) in a modeling tool and read it back with \"scalp\": { \"obj\": "
-           "... }.\n"
-        << "# Each group must stay a rectangular array. NoHair: bald quads outside groups, and\n"
-        << "# bald vertices inside groups as points (p). Quads in no group are under "
-           "'ungrouped'.\n";
-    // Group order is the layout's; OBJ has no way to say it, so a comment does
-    // (our reader uses it, other tools ignore it).
-    out << "# tressel groups:";
-    for (const auto& g : s.groups) out << " " << g.name;
-    out << "\n";
-    char buf[128];
-    for (const Vec3& p : s.positions) {
-      std::snprintf(buf, sizeof buf, "v %.9g %.9g %.9g\n", p.x, p.y, p.z);
-      out << buf;
-    }
-    auto face = [&](uint32_t q) {
-      const auto& v = s.sphere.quads[q];
-      out << "f " << v[0] + 1 << " " << v[1] + 1 << " " << v[2] + 1 << " " << v[3] + 1 << "\n";
-    };
-    // Faces in quad order, so quad indices survive the round trip; a `g` line
-    // starts wherever the group changes (readers merge repeated names).
-    std::vector<uint8_t> covered(s.positions.size(), 0);
-    std::string current;
-    for (uint32_t q = 0; q < s.sphere.quads.size(); ++q) {
-      std::string name;
-      if (s.quad_group[q] >= 0) {
-        name = s.groups[s.quad_group[q]].name;
-      } else {
-        // Only a quad whose four vertices are all NoHair can stand for them as a
-        // face: reading a NoHair face back makes all its vertices NoHair.
-        bool all_bald = true;
-        for (uint32_t v : s.sphere.quads[q]) all_bald &= s.no_hair[v] != 0;
-        name = all_bald ? "NoHair" : "ungrouped";
-        if (all_bald)
-          for (uint32_t v : s.sphere.quads[q]) covered[v] = 1;
-      }
-      if (name != current) out << "g " << name << "\n";
-      current = name;
-      face(q);
-    }
-    out << "g NoHair\n";
-    for (size_t v = 0; v < s.positions.size(); ++v)
-      if (s.no_hair[v] && !covered[v]) out << "p " << v + 1 << "\n";
-  }, outputs);
+  write_file_atomically(
+      path, false,
+      [&](std::ostream& out) {
+        out << "# Tressel scalp: " << s.positions.size() << " vertices, " << s.sphere.quads.size()
+            << " quads, " << s.groups.size() << " groups.\n"
+            << "# Edit the groups (g) in a modeling tool and read it back with \"scalp\": { "
+               "\"obj\": "
+               "... }.\n"
+            << "# Each group must stay a rectangular array. NoHair: bald quads outside groups, "
+               "and\n"
+            << "# bald vertices inside groups as points (p). Quads in no group are under "
+               "'ungrouped'.\n";
+        // Group order is the layout's; OBJ has no way to say it, so a comment does
+        // (our reader uses it, other tools ignore it).
+        out << "# tressel groups:";
+        for (const auto& g : s.groups) out << " " << g.name;
+        out << "\n";
+        char buf[128];
+        for (const Vec3& p : s.positions) {
+          std::snprintf(buf, sizeof buf, "v %.9g %.9g %.9g\n", p.x, p.y, p.z);
+          out << buf;
+        }
+        auto face = [&](uint32_t q) {
+          const auto& v = s.sphere.quads[q];
+          out << "f " << v[0] + 1 << " " << v[1] + 1 << " " << v[2] + 1 << " " << v[3] + 1 << "\n";
+        };
+        // Faces in quad order, so quad indices survive the round trip; a `g` line
+        // starts wherever the group changes (readers merge repeated names).
+        std::vector<uint8_t> covered(s.positions.size(), 0);
+        std::string current;
+        for (uint32_t q = 0; q < s.sphere.quads.size(); ++q) {
+          std::string name;
+          if (s.quad_group[q] >= 0) {
+            name = s.groups[s.quad_group[q]].name;
+          } else {
+            // Only a quad whose four vertices are all NoHair can stand for them as a
+            // face: reading a NoHair face back makes all its vertices NoHair.
+            bool all_bald = true;
+            for (uint32_t v : s.sphere.quads[q]) all_bald &= s.no_hair[v] != 0;
+            name = all_bald ? "NoHair" : "ungrouped";
+            if (all_bald)
+              for (uint32_t v : s.sphere.quads[q]) covered[v] = 1;
+          }
+          if (name != current) out << "g " << name << "\n";
+          current = name;
+          face(q);
+        }
+        out << "g NoHair\n";
+        for (size_t v = 0; v < s.positions.size(); ++v)
+          if (s.no_hair[v] && !covered[v]) out << "p " << v + 1 << "\n";
+      },
+      outputs);
 }
 
 }  // namespace tressel::scalp

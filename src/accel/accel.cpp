@@ -446,7 +446,7 @@ namespace {
 
 struct GatherContext {
   RTCIntersectContext ctx;          // first member: Embree hands this pointer back
-  std::vector<TexelInterval>* out;  ///< nullptr: report the nearest entry as a hit instead
+  std::vector<TexelInterval>* out;  ///< where the stretches go
   float cone;                       ///< grow each box by cone x its distance (0: a thin ray)
   /// > 0: a windowed gather: the ray is cut to `window` past the nearest entry met so far
   float window = 0;
@@ -483,15 +483,6 @@ void texel_intersect(const RTCIntersectFunctionNArguments* args) {
   if (!clip_to_box(b, o, d, &t0, &t1)) return;
   // The convex hull: each plane cuts the stretch where the ray crosses it.
   if (g->hulls && !clip_to_planes((*g->hulls)[args->primID], grow, o, d, &t0, &t1)) return;
-  if (!gc->out) {
-    // The nearest entry: report it as a hit, so traversal shrinks the ray to it.
-    RTCHitN* hit = RTCRayHitN_HitN(args->rayhit, args->N);
-    RTCRayN_tfar(ray, args->N, 0) = t0;
-    RTCHitN_primID(hit, args->N, 0) = args->primID;
-    RTCHitN_geomID(hit, args->N, 0) = args->geomID;
-    RTCHitN_instID(hit, args->N, 0, 0) = args->context->instID[0];
-    return;
-  }
   if (gc->window > 0 && t0 < gc->nearest) {
     // A nearer entry: nothing starting a window past it is wanted, so the ray is cut
     // there (reported as a hit, so traversal shrinks the ray to it).
@@ -545,10 +536,11 @@ TexelScene::~TexelScene() {
 
 namespace {
 
-/// One traversal of the texel BVH: into `out` (a gather), or to the nearest entry.
-RTCRayHit traverse_texels(void* scene, const Vec3& o, const Vec3& d, float tnear, float tfar,
-                          std::vector<TexelInterval>* out, float cone, float window = 0,
-                          float* nearest = nullptr) {
+/// One traversal of the texel BVH into `out`: every stretch, or (window > 0) those up to
+/// a window past the nearest entry, which goes to *nearest.
+void traverse_texels(void* scene, const Vec3& o, const Vec3& d, float tnear, float tfar,
+                     std::vector<TexelInterval>* out, float cone, float window = 0,
+                     float* nearest = nullptr) {
   GatherContext gc;
   rtcInitIntersectContext(&gc.ctx);
   gc.out = out;
@@ -558,7 +550,6 @@ RTCRayHit traverse_texels(void* scene, const Vec3& o, const Vec3& d, float tnear
   init_ray(rh, o, d, tnear, tfar);
   rtcIntersect1(static_cast<RTCScene>(scene), &gc.ctx, &rh);
   if (nearest) *nearest = gc.nearest;
-  return rh;
 }
 
 /// Sorts a gather by t0 (then texel id) and drops repeats.
@@ -575,12 +566,6 @@ void sort_gather(std::vector<TexelInterval>* out) {
 }
 
 }  // namespace
-
-float TexelScene::first_entry(const Vec3& o, const Vec3& d, float tnear, float tfar,
-                              float cone) const {
-  const RTCRayHit rh = traverse_texels(scene_, o, d, tnear, tfar, nullptr, cone);
-  return rh.hit.geomID == RTC_INVALID_GEOMETRY_ID ? INFINITY : rh.ray.tfar;
-}
 
 void TexelScene::gather(const Vec3& o, const Vec3& d, float tnear, float tfar,
                         std::vector<TexelInterval>* out, float cone) const {

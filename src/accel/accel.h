@@ -151,16 +151,12 @@ class TexelScene {
   /// scene's margin.
   void gather(const Vec3& org, const Vec3& dir, float tnear, float tfar,
               std::vector<TexelInterval>* out, float cone = 0) const;
-  /// first_entry and gather in one traversal: the first entry w0 over (tnear, tfar) (or
-  /// infinity), and into *out the stretches over [w0, min(w0 + window, tfar)] (window
-  /// > 0 in ray parameter), sorted as gather's. The traversal cuts the ray a window past
-  /// the nearest entry it has met so far.
+  /// The ray parameter w0 where it (or the cone) first enters a texel's box (and hull)
+  /// over (tnear, tfar), or infinity; and into *out the stretches over [w0, min(w0 +
+  /// window, tfar)] (window > 0 in ray parameter), sorted as gather's. One traversal: it
+  /// cuts the ray a window past the nearest entry met so far.
   float gather_window(const Vec3& org, const Vec3& dir, float tnear, float tfar, float window,
                       std::vector<TexelInterval>* out, float cone = 0) const;
-  /// The ray parameter where it (or the cone) first enters a texel's box (and hull)
-  /// over (tnear, tfar), or infinity: a closest-hit query, cheaper than a gather.
-  float first_entry(const Vec3& org, const Vec3& dir, float tnear, float tfar,
-                    float cone = 0) const;
   double build_seconds() const { return build_seconds_; }
 
   struct Geometry;

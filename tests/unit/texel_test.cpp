@@ -329,7 +329,8 @@ TEST(Texel, ClipFromPreparedFacesMatchesTheClipFromCorners) {
 
 TEST(Texel, WindowedGatherIsTheFirstEntryAndTheGatherAfterIt) {
   // gather_window finds the first entry and the window after it in one traversal, by
-  // cutting the ray as nearer entries turn up; it must equal first_entry + gather.
+  // cutting the ray as nearer entries turn up; it must equal the whole ray's gather
+  // cut to the window after its first entry.
   scene::Scene sc = scene::default_scene();
   sc.hair.count = 2000;
   accel::Device device(1);
@@ -350,15 +351,20 @@ TEST(Texel, WindowedGatherIsTheFirstEntryAndTheGatherAfterIt) {
                                                          rng.uniform() - 0.5f));
     const Vec3 dir = glm::normalize(target - org);
     const float cone = i % 2 ? 0.002f : 0.0f, window = 0.05f + 0.2f * rng.uniform();
-    const float w0 = scene.first_entry(org, dir, 0.0f, INFINITY, cone);
+    scene.gather(org, dir, 0.0f, INFINITY, &a, cone);
     const float v0 = scene.gather_window(org, dir, 0.0f, INFINITY, window, &b, cone);
-    ASSERT_EQ(w0, v0);
-    if (!(w0 < INFINITY)) {
+    if (a.empty()) {
+      EXPECT_EQ(v0, INFINITY);
       EXPECT_TRUE(b.empty());
       continue;
     }
     ++entered;
-    scene.gather(org, dir, w0, w0 + window, &a, cone);
+    const float w0 = a.front().t0;  // sorted by entry
+    ASSERT_EQ(w0, v0);
+    a.erase(std::remove_if(a.begin(), a.end(),
+                           [&](const accel::TexelInterval& iv) { return !(iv.t0 < w0 + window); }),
+            a.end());
+    for (accel::TexelInterval& iv : a) iv.t1 = std::min(iv.t1, w0 + window);
     ASSERT_EQ(a.size(), b.size());
     for (size_t k = 0; k < a.size(); ++k) {
       EXPECT_EQ(a[k].texel, b[k].texel);

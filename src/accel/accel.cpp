@@ -212,8 +212,7 @@ std::optional<Vec3> MeshQuery::outermost_hit(const Vec3& center, const Vec3& dir
   return (1 - h->u - h->v) * a + h->u * b + h->v * c;
 }
 
-namespace {
-struct ClosestQuery {
+struct MeshQuery::Closest {
   const TriMesh* mesh;
   Vec3 p;
   Vec3 best{0};
@@ -221,16 +220,22 @@ struct ClosestQuery {
   uint32_t prim = 0;
 };
 
+namespace {
+
 bool closest_callback(RTCPointQueryFunctionArguments* args) {
-  auto* q = static_cast<ClosestQuery*>(args->userPtr);
+  auto* q = static_cast<MeshQuery::Closest*>(args->userPtr);
   const auto& tri = q->mesh->triangles[args->primID];
   Vec3 cp = closest_point_on_triangle(q->p, q->mesh->positions[tri[0]], q->mesh->positions[tri[1]],
                                       q->mesh->positions[tri[2]]);
   Vec3 d = cp - q->p;
   float d2 = glm::dot(d, d);
-  // Ties go to the lower triangle id, and the radius keeps a sliver of slack so that a
-  // tie is still visited: the answer does not depend on the order triangles are met in
-  // (nor so on the starting radius, below).
+  // Embree visits triangles whose bounds reach the query sphere: one beyond the radius is
+  // not an answer (so the radius never grows, and a capped search finds only what lies
+  // within its cap). Ties go to the lower triangle id, and the radius keeps a sliver of
+  // slack so that a tie is still visited: the answer does not depend on the order
+  // triangles are met in (nor so on the starting radius, below).
+  const float r = args->query->radius;
+  if (d2 > r * r) return false;
   if (d2 < q->best_d2 || (d2 == q->best_d2 && args->primID < q->prim)) {
     q->best_d2 = d2;
     q->best = cp;
@@ -251,28 +256,36 @@ struct ClosestHint {
 thread_local ClosestHint t_closest_hint;
 }  // namespace
 
-Vec3 MeshQuery::closest_point(const Vec3& p, uint32_t* triangle, Vec3* normal) const {
-  ClosestQuery q{&mesh_, p};
-  // The search starts from the distance to the last point found on this mesh (a point
-  // on the surface, so the closest one is no farther): Embree then skips every node
-  // beyond it from the start instead of narrowing down from infinity. Should the hint be
-  // stale (another mesh at the same address), nothing is found and the search reruns.
-  float start = INFINITY;
+bool MeshQuery::search(const Vec3& p, float radius, Closest& q) const {
+  // The search starts from the distance to the last point found on this mesh where that
+  // is smaller (a point on the surface, so the closest one is no farther): Embree then
+  // skips every node beyond it from the start instead of narrowing down from the cap.
+  // Should the hint be stale (another mesh at the same address), nothing is found within
+  // it and the search reruns at the cap.
+  float start = radius;
   if (t_closest_hint.owner == this)
-    start = glm::length(p - t_closest_hint.point) * (1 + 1e-5f) + 1e-6f * (1 + glm::length(p));
-  for (float radius : {start, INFINITY}) {
+    start = std::min(
+        radius, glm::length(p - t_closest_hint.point) * (1 + 1e-5f) + 1e-6f * (1 + glm::length(p)));
+  for (float r : {start, radius}) {
     RTCPointQuery pq;
     pq.x = p.x;
     pq.y = p.y;
     pq.z = p.z;
     pq.time = 0;
-    pq.radius = radius;
+    pq.radius = r;
     RTCPointQueryContext ctx;
     rtcInitPointQueryContext(&ctx);
     rtcPointQuery(static_cast<RTCScene>(scene_), &pq, &ctx, closest_callback, &q);
-    if (q.best_d2 < INFINITY || radius == INFINITY) break;
+    if (q.best_d2 < INFINITY) {
+      t_closest_hint = {this, q.best};
+      return true;
+    }
+    if (r == radius) break;
   }
-  t_closest_hint = {this, q.best};
+  return false;
+}
+
+Vec3 MeshQuery::finish(const Closest& q, uint32_t* triangle, Vec3* normal) const {
   if (triangle) *triangle = q.prim;
   if (normal) {
     const auto& tri = mesh_.triangles[q.prim];
@@ -295,6 +308,19 @@ Vec3 MeshQuery::closest_point(const Vec3& p, uint32_t* triangle, Vec3* normal) c
     *normal = l > 0 ? ng / l : Vec3(0, 1, 0);
   }
   return q.best;
+}
+
+Vec3 MeshQuery::closest_point(const Vec3& p, uint32_t* triangle, Vec3* normal) const {
+  Closest q{&mesh_, p};
+  search(p, INFINITY, q);
+  return finish(q, triangle, normal);
+}
+
+std::optional<Vec3> MeshQuery::closest_point_within(const Vec3& p, float radius, uint32_t* triangle,
+                                                    Vec3* normal) const {
+  Closest q{&mesh_, p};
+  if (!search(p, radius, q)) return std::nullopt;
+  return finish(q, triangle, normal);
 }
 
 float MeshQuery::signed_distance(const Vec3& p) const {

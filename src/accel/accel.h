@@ -61,16 +61,26 @@ class MeshQuery {
   std::optional<Vec3> outermost_hit(const Vec3& center, const Vec3& dir) const;
   /// Closest point on the mesh to p; also its triangle and interpolated unit normal.
   Vec3 closest_point(const Vec3& p, uint32_t* triangle = nullptr, Vec3* normal = nullptr) const;
+  /// The closest point if one lies within `radius` of p (then exactly closest_point's
+  /// answer), else nothing. Cheap where the mesh is farther: the search starts at
+  /// `radius`, so Embree culls every node beyond it.
+  std::optional<Vec3> closest_point_within(const Vec3& p, float radius,
+                                           uint32_t* triangle = nullptr,
+                                           Vec3* normal = nullptr) const;
   /// Distance to the surface, negative inside (sign from the interpolated normal at the closest
   /// point).
   float signed_distance(const Vec3& p) const;
   const TriMesh& mesh() const { return mesh_; }
+  struct Closest;  ///< a closest-point search's state (accel.cpp)
 
  private:
   Device& device_;
   const TriMesh& mesh_;
   void* scene_ = nullptr;
   float far_ = 1;
+  /// Searches within `radius` (the hint caps it); false if nothing lies within.
+  bool search(const Vec3& p, float radius, Closest& q) const;
+  Vec3 finish(const Closest& q, uint32_t* triangle, Vec3* normal) const;
 };
 
 /// Hair curves for rendering: a chain of cubic Bézier segments per hair,

@@ -80,7 +80,7 @@ void measure_slice(const accel::MeshQuery& head, float need, const std::array<Ve
       s.deficit[i] = need - lower;
       return lower;
     }
-    float sd = signed_distance(head, s.x[i], &s.normal[i]);
+    float sd = probe_distance(head, s.x[i], need + kProbeReach, lower, &s.normal[i]).sd;
     s.deficit[i] = required_clearance(need, s.x[i], roots[i]) - sd;
     return sd;
   };
@@ -102,11 +102,25 @@ std::vector<Vec3> measure_pushes(const ClearanceCheck& check, const std::vector<
     if (active[q])
       for (size_t idx : corners[q])
         if (slot[idx] == UINT32_MAX) slot[idx] = uint32_t(curves.size()), curves.push_back(idx);
+  // Each curve's samples are exact within the largest clearance of its volumes plus
+  // kProbeReach, and lower bounds beyond, which no deficit can come from.
+  std::vector<float> cap(curves.size(), 0.0f);
+  for (size_t q = 0; q < corners.size(); ++q)
+    if (active[q])
+      for (size_t idx : corners[q])
+        cap[slot[idx]] = std::max(cap[slot[idx]], check.need[q] + kProbeReach);
   std::vector<CurveSamples> samples(curves.size());
   tbb::parallel_for(size_t(0), curves.size(), [&](size_t j) {
+    const BezierChain& c = P[curves[j]];
+    Vec3 last = c.points[0];
+    float last_sd = -1e-4f;  // the root lies on the scalp, up to float error
     for (int k = 1; k <= kSteps; ++k) {
-      const Vec3 x = P[curves[j]].eval(float(k) / kSteps);
-      samples[j].sd[k - 1] = signed_distance(check.head, x, &samples[j].normal[k - 1]);
+      const Vec3 x = c.eval(float(k) / kSteps);
+      last_sd = samples[j].sd[k - 1] =
+          probe_distance(check.head, x, cap[j], last_sd - glm::length(x - last),
+                         &samples[j].normal[k - 1])
+              .sd;
+      last = x;
     }
   });
   std::vector<Vec3> push(corners.size(), Vec3(0));
@@ -162,8 +176,8 @@ std::vector<uint8_t> apply_pushes(const VolumeCorners& corners, const std::vecto
   if (!any) return again;
   again.resize(corners.size());
   for (size_t q = 0; q < corners.size(); ++q)
-    again[q] = moved[corners[q][0]] | moved[corners[q][1]] | moved[corners[q][2]] |
-               moved[corners[q][3]];
+    again[q] =
+        moved[corners[q][0]] | moved[corners[q][1]] | moved[corners[q][2]] | moved[corners[q][3]];
   return again;
 }
 

@@ -129,6 +129,17 @@ float signed_distance(const accel::MeshQuery& head, const Vec3& x, Vec3* normal)
   return glm::dot(x - cp, *normal) < 0 ? -d : d;
 }
 
+Probe probe_distance(const accel::MeshQuery& head, const Vec3& x, float cap, float lower,
+                     Vec3* normal) {
+  if (lower > -cap) {
+    auto cp = head.closest_point_within(x, cap, nullptr, normal);
+    if (!cp) return {cap, false};
+    float d = glm::length(x - *cp);
+    return {glm::dot(x - *cp, *normal) < 0 ? -d : d, true};
+  }
+  return {signed_distance(head, x, normal), true};
+}
+
 float required_clearance(float clearance, const Vec3& x, const Vec3& root) {
   return clearance * smoothstep01(glm::length(x - root) / kRootRamp);
 }
@@ -162,8 +173,12 @@ void keep_edge_clearance(const accel::MeshQuery& head, float clearance, BezierCh
         bound[k] = std::min(bound[k], from_last);
         continue;
       }
+      // The root lies on the scalp (distance 0, up to float error) and bounds the
+      // distance from below as the last sample does.
+      const float lower =
+          std::max(last_sd - glm::length(x - last), -glm::length(x - c.points[0]) - 1e-4f);
       Vec3 n;
-      const float sd = signed_distance(head, x, &n);
+      const float sd = probe_distance(head, x, req + kProbeReach, lower, &n).sd;
       const float deficit = req - sd;
       bound[k] = deficit, last = x, last_sd = sd;
       if (deficit > worst) worst = deficit, push = n;

@@ -24,10 +24,10 @@ constexpr float kRootRamp = 0.1f;
 
 /// The operations' group names resolved to group indices, and each group's settings.
 struct GroupPlan {
-  std::map<std::string, size_t> index;  ///< group name -> index into scalp.groups
-  std::vector<GroupStyle> style;        ///< per group: its own settings, or the base
-  std::vector<int> sideburn_of;         ///< per group: index into params.sideburns, or -1
-  std::vector<int> curl_of;             ///< per group: index into params.tip_curls, or -1
+  std::map<std::string, size_t> index;       ///< group name -> index into scalp.groups
+  std::vector<GroupStyle> style;             ///< per group: its own settings, or the base
+  std::vector<int> sideburn_of;              ///< per group: index into params.sideburns, or -1
+  std::vector<int> curl_of;                  ///< per group: index into params.tip_curls, or -1
   std::vector<std::vector<uint8_t>> in_cut;  ///< per cut, per group: 1 if the cut applies
 };
 
@@ -74,6 +74,24 @@ std::vector<float> fallback_azimuths(const scalp::Scalp& scalp, const CornerDire
 
 /// Signed distance from x to the head (negative inside) and the head normal there.
 float signed_distance(const accel::MeshQuery& head, const Vec3& x, Vec3* normal);
+
+/// How far beyond a sample's clearance its distance is measured exactly
+/// (probe_distance's cap is the clearance plus this): farther samples get a bound.
+constexpr float kProbeReach = 0.05f;
+
+/// The signed distance at x where the head is near, else a lower bound on it.
+/// Exact (and `normal` set) when |sd| < cap. Otherwise, when `lower` (a known
+/// lower bound on sd(x): a measured sample's distance less how far it is, since
+/// distance is 1-Lipschitz) rules out the inside (sd <= -cap), it returns `cap`
+/// with exact false; where it does not, the full query. A sample whose clearance
+/// is below `cap` cannot have a deficit when the bound is returned, so callers
+/// get the same pushes as from signed_distance for a fraction of the cost.
+struct Probe {
+  float sd;
+  bool exact;
+};
+Probe probe_distance(const accel::MeshQuery& head, const Vec3& x, float cap, float lower,
+                     Vec3* normal);
 
 /// The clearance a hair point x must keep: 0 at its root, which sits on the
 /// scalp, ramping to `clearance` once x is kRootRamp from the root.

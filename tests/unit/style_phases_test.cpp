@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "core/error.h"
+#include "core/rng.h"
 #include "core/volume.h"
 #include "scene/model.h"
 #include "scene/validate.h"
@@ -181,8 +182,8 @@ TEST(StylePhases, EdgeCurvesStartAtTheirVertexAndKeepTheClearance) {
   CornerDirections c = styled_corners(f, plan);
   auto dirs = interpolate(f.scalp(), c);
   Ellipse e = fit_ellipse(*f.head, f.scalp().center);
-  CurvePool pool = edge_curves(f.scalp(), *f.head, e, p, plan, dirs,
-                               fallback_azimuths(f.scalp(), c, e), 1);
+  CurvePool pool =
+      edge_curves(f.scalp(), *f.head, e, p, plan, dirs, fallback_azimuths(f.scalp(), c, e), 1);
   size_t bad = 0, n = 0;
   float worst = 0;
   for (size_t g = 0; g < f.scalp().groups.size(); ++g) {
@@ -204,6 +205,52 @@ TEST(StylePhases, EdgeCurvesStartAtTheirVertexAndKeepTheClearance) {
   }
   EXPECT_LT(bad, n / 100) << "of " << n << " samples, worst deficit " << worst;
   EXPECT_LT(worst, 0.05f * p.clearance);
+}
+
+TEST(StylePhases, CappedQueriesAgreeWithTheFullOneWhereTheHeadIsNear) {
+  // closest_point_within gives closest_point's answer when the head is within
+  // the cap and nothing beyond it; probe_distance is exact there, a bound of
+  // `cap` outside, and falls back to the full query where `lower` cannot rule
+  // out the inside.
+  Fixture& f = fixture();
+  const accel::MeshQuery& head = *f.head;
+  Rng rng(7, 1);
+  const float cap = 0.08f;
+  int near = 0, far = 0, inside = 0;
+  for (int i = 0; i < 2000; ++i) {
+    Vec3 dir =
+        glm::normalize(Vec3(rng.uniform() - 0.5f, rng.uniform() - 0.5f, rng.uniform() - 0.5f));
+    Vec3 x = dir * (0.6f + 0.8f * rng.uniform());
+    uint32_t tri_full = 0, tri_cap = 0;
+    Vec3 n_full, n_cap, n_probe;
+    Vec3 cp = head.closest_point(x, &tri_full, &n_full);
+    float sd = signed_distance(head, x, &n_full);
+    auto within = head.closest_point_within(x, cap, &tri_cap, &n_cap);
+    if (glm::length(x - cp) <= cap * 0.999f) {
+      ASSERT_TRUE(within.has_value()) << "at distance " << glm::length(x - cp);
+      EXPECT_EQ(*within, cp);
+      EXPECT_EQ(tri_cap, tri_full);
+      EXPECT_EQ(n_cap, n_full);
+    } else if (glm::length(x - cp) > cap * 1.001f) {
+      EXPECT_FALSE(within.has_value());
+    }
+    // A lower bound that rules out the inside only where the point is outside.
+    Probe p = probe_distance(head, x, cap, sd > 0 ? sd - 0.01f : -INFINITY, &n_probe);
+    if (std::abs(sd) < cap * 0.999f || sd < 0) {
+      EXPECT_TRUE(p.exact);
+      EXPECT_EQ(p.sd, sd);
+      EXPECT_EQ(n_probe, n_full);
+      ++(sd < 0 ? inside : near);
+    } else if (sd > cap * 1.001f) {
+      EXPECT_FALSE(p.exact);
+      EXPECT_EQ(p.sd, cap);
+      EXPECT_LE(p.sd, sd);
+      ++far;
+    }
+  }
+  EXPECT_GT(near, 50);
+  EXPECT_GT(far, 50);
+  EXPECT_GT(inside, 50);
 }
 
 TEST(StylePhases, VolumesOnePerHairQuadOverTheGroupsCurves) {
@@ -278,8 +325,7 @@ TEST(StylePhases, TrimCutsAtThePlaneAndCurlsC1) {
   GroupPlan plan = resolve_groups(f.scalp(), p);
   size_t gl = f.group("crown_left"), gr = f.group("crown_right");
   BezierChain c;
-  c.points = {Vec3(0.5f, 0.5f, 0), Vec3(0.6f, 0.0f, 0), Vec3(0.6f, -0.5f, 0),
-              Vec3(0.6f, -1.0f, 0)};
+  c.points = {Vec3(0.5f, 0.5f, 0), Vec3(0.6f, 0.0f, 0), Vec3(0.6f, -0.5f, 0), Vec3(0.6f, -1.0f, 0)};
   Trim trim{p, plan, fit_ellipse(*f.head, f.scalp().center), {gl, gr, f.group("nape_left")}};
   std::vector<size_t> reached(1, 0);
   auto out = trim.apply({c, c, c}, &reached);
@@ -300,9 +346,9 @@ TEST(StylePhases, BuildTimesEveryPhase) {
     names.push_back(p.name);
     EXPECT_GE(p.seconds, 0.0);
   }
-  EXPECT_EQ(names, (std::vector<std::string>{"ellipse", "names", "directions", "interpolation",
-                                             "edge curves", "volumes", "clearance",
-                                             "cuts and curls"}));
+  EXPECT_EQ(names,
+            (std::vector<std::string>{"ellipse", "names", "directions", "interpolation",
+                                      "edge curves", "volumes", "clearance", "cuts and curls"}));
 }
 
 TEST(StylePhases, ModelTimesHeadScalpEveryStylePhaseAndHair) {

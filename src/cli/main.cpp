@@ -3,6 +3,7 @@
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -32,7 +33,55 @@ struct RenderOptions {
   std::string mode;  ///< used when mode_given: else the scene's render.mode
   bool mode_given = false;
   bool quiet = false, no_preview = false;
+  std::string pixel_bounds;  ///< "x0,x1,y0,y1", or empty: the whole frame
+  int frame = -1;            ///< -1: not given
 };
+
+/// "x0,x1,y0,y1" (pbrt-v4's --pixelbounds: half-open ranges) as bounds.
+scene::PixelBounds parse_pixel_bounds(const std::string& text) {
+  int v[4];
+  char end;
+  if (std::sscanf(text.c_str(), "%d,%d,%d,%d%c", &v[0], &v[1], &v[2], &v[3], &end) != 4)
+    throw InputError("--pixel-bounds \"" + text +
+                     "\": must be x0,x1,y0,y1 (four integers: pixels [x0, x1) x [y0, y1))");
+  return {v[0], v[1], v[2], v[3]};
+}
+
+/// The output path of frame `frame`: a run of '#' becomes the zero-padded frame
+/// number ("out.####.exr" -> "out.0007.exr"), as does a printf-style %d or %0Nd;
+/// without either, a frame given (frame >= 0) goes before the extension as .NNNN.
+std::string frame_path(const std::string& path, int frame) {
+  const auto slash = path.find_last_of('/');
+  const size_t base = slash == std::string::npos ? 0 : slash + 1;
+  const auto hash = path.find('#', base);
+  if (hash != std::string::npos) {
+    size_t n = 0;
+    while (hash + n < path.size() && path[hash + n] == '#') ++n;
+    std::string num = std::to_string(std::max(frame, 0));
+    if (num.size() < n) num.insert(0, n - num.size(), '0');
+    return path.substr(0, hash) + num + path.substr(hash + n);
+  }
+  const auto pct = path.find('%', base);
+  if (pct != std::string::npos) {
+    size_t k = pct + 1;
+    std::string width;
+    while (k < path.size() && std::isdigit(static_cast<unsigned char>(path[k]))) width += path[k++];
+    if (k < path.size() && path[k] == 'd' && (width.empty() || width[0] == '0') &&
+        width.size() <= 3) {
+      char num[32];
+      std::snprintf(num, sizeof num, ("%" + width + "d").c_str(), std::max(frame, 0));
+      return path.substr(0, pct) + num + path.substr(k + 1);
+    }
+    throw InputError("output " + path +
+                     ": a frame pattern is %d or %0Nd (or a run of #), nothing else after %");
+  }
+  if (frame < 0) return path;
+  char num[32];
+  std::snprintf(num, sizeof num, ".%04d", frame);
+  const auto dot = path.find_last_of('.');
+  return dot != std::string::npos && dot >= base ? path.substr(0, dot) + num + path.substr(dot)
+                                                 : path + num;
+}
 
 scene::Scene load(const std::string& path) {
   return path.empty() ? scene::default_scene() : scene::load_scene(path);
@@ -76,7 +125,9 @@ std::string style_phases(const scene::Model& m) {
   return line;
 }
 
-void check_output_path(const std::string& path) { check_writable(path, ".exr"); }
+void check_output_path(const std::string& path) {
+  check_writable(path, ".exr");
+}
 
 /// The file a path names once links, "." and ".." are resolved (for a file
 /// that does not exist yet, its resolved directory and its name).
@@ -135,7 +186,24 @@ int cmd_render(const RenderOptions& o) {
       throw InputError("--mode \"" + o.mode + "\": must be strands, texels, raster or auto");
     sc.render.mode = scene::RenderMode(it - names.begin());
   }
+  if (!o.pixel_bounds.empty()) {
+    sc.render.pixel_bounds = parse_pixel_bounds(o.pixel_bounds);
+    const std::string why =
+        scene::pixel_bounds_problem(sc.render.pixel_bounds, sc.render.width, sc.render.height);
+    if (!why.empty()) throw InputError("--pixel-bounds " + o.pixel_bounds + ": " + why);
+  }
+  if (o.frame >= 0) {
+    const int frames = sc.camera.orbit.frames;
+    if (frames == 0)
+      throw InputError("--frame " + std::to_string(o.frame) + ": " + sc.source +
+                       " has no camera.orbit (its frames are the orbit's)");
+    if (o.frame >= frames)
+      throw InputError("--frame " + std::to_string(o.frame) + ": the orbit has " +
+                       std::to_string(frames) + " frames (0.." + std::to_string(frames - 1) + ")");
+    sc.render.frame = o.frame;
+  }
   if (!o.output.empty()) sc.output.path = o.output;
+  sc.output.path = frame_path(sc.output.path, o.frame);
   if (o.no_preview) sc.output.preview = false;
   check_output_path(sc.output.path);
   Files files;
@@ -169,6 +237,13 @@ int cmd_render(const RenderOptions& o) {
     std::printf("wrote %s%s%s\n", sc.output.path.c_str(), png.empty() ? "" : " and ", png.c_str());
     std::printf("  %-15s %d x %d, %d spp, mode %s\n", "image", sc.render.width, sc.render.height,
                 sc.render.spp, scene::render_mode_names()[size_t(r.mode)].c_str());
+    const scene::PixelBounds& b = sc.render.pixel_bounds;
+    if (!b.whole())
+      std::printf("  %-15s pixels [%d, %d) x [%d, %d) of the frame\n", "tile", b.x0, b.x1, b.y0,
+                  b.y1);
+    if (sc.camera.orbit.frames > 0)
+      std::printf("  %-15s %d of %d (camera orbit)\n", "frame", sc.render.frame,
+                  sc.camera.orbit.frames);
     std::printf("  %-15s %zu (curly volumes)\n", "hair quads", model.styled.volumes.size());
     std::printf("  %-15s %zu\n", "hairs", model.strands.size());
     std::printf("  %-15s %.3f s (head %.3f, scalp %.3f, style %.3f, hair %.3f)\n", "modeling",
@@ -189,6 +264,12 @@ int cmd_info(const std::string& path, bool timing) {
   const scalp::Scalp& s = model.scalp;
   print_warnings(s);
   std::printf("scene           %s\n", sc.source.c_str());
+  std::printf(
+      "image           %d x %d, %d spp, mode %s%s\n", sc.render.width, sc.render.height,
+      sc.render.spp, scene::render_mode_names()[size_t(sc.render.mode)].c_str(),
+      sc.camera.orbit.frames > 0
+          ? (", " + std::to_string(sc.camera.orbit.frames) + " frames (camera.orbit)").c_str()
+          : "");
   std::printf("head triangles  %zu\n", model.head.triangles.size());
   std::printf("scalp quads     %zu (%s), %zu grow hair\n", s.sphere.quads.size(),
               s.sphere.n ? ("n = " + std::to_string(s.sphere.n)).c_str() : "from OBJ",
@@ -393,9 +474,18 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 16384));
   render->add_option("--threads", ro.threads, "Worker threads, 0 = all cores (0..1024)")
       ->check(CLI::Range(0, 1024));
-  auto* mode_opt = render->add_option("--mode", ro.mode,
-                     "strands (ray-traced curves), texels (ray-marched volumetric texels) or "
-                     "raster (OpenGL prisms); default: the scene's render.mode");
+  auto* mode_opt =
+      render->add_option("--mode", ro.mode,
+                         "strands (ray-traced curves), texels (ray-marched volumetric texels) or "
+                         "raster (OpenGL prisms); default: the scene's render.mode");
+  render->add_option("--pixel-bounds", ro.pixel_bounds,
+                     "Render only pixels [x0, x1) x [y0, y1) of the frame, given as x0,x1,y0,y1 "
+                     "(a tile: the EXR's data window is the tile, its display window the frame)");
+  render
+      ->add_option("--frame", ro.frame,
+                   "Frame K of the scene's camera.orbit (0..frames-1); output names take the "
+                   "frame number (#### or %04d in -o, else .NNNN before .exr)")
+      ->check(CLI::Range(0, 1000000));
   render->add_flag("-q,--quiet", ro.quiet, "No progress line and no stats");
   render->add_flag("--no-preview", ro.no_preview, "Do not write the PNG preview");
 
@@ -432,14 +522,18 @@ int main(int argc, char** argv) {
   diff->add_option("a", dopt.a, "First image")->required()->check(CLI::ExistingFile);
   diff->add_option("b", dopt.b, "Second image")->required()->check(CLI::ExistingFile);
   diff->add_option("--blur", dopt.blur, "Gaussian blur radius in pixels before comparing, 0..64")
-      ->check(kFinite)->check(CLI::Range(0.0, 64.0));
+      ->check(kFinite)
+      ->check(CLI::Range(0.0, 64.0));
   diff->add_option("--threshold", dopt.threshold, "Per-pixel error counted as 'over', 0..1e6")
-      ->check(kFinite)->check(CLI::Range(0.0, 1e6));
+      ->check(kFinite)
+      ->check(CLI::Range(0.0, 1e6));
   diff->add_option("--fail-rmse", dopt.fail_rmse, "Exit 4 if the RMSE is above this")
-      ->check(kFinite)->check(CLI::Range(0.0, 1e6));
+      ->check(kFinite)
+      ->check(CLI::Range(0.0, 1e6));
   diff->add_option("--fail-fraction", dopt.fail_fraction,
                    "Exit 4 if more than this fraction of pixels is over the threshold, 0..1")
-      ->check(kFinite)->check(CLI::Range(0.0, 1.0));
+      ->check(kFinite)
+      ->check(CLI::Range(0.0, 1.0));
   diff->add_option("-o,--output", dopt.out, "Write the absolute difference as EXR");
   std::string info_path;
   bool info_timing = false;

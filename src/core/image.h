@@ -7,10 +7,15 @@
 namespace tressel {
 
 /// Interleaved float pixels, row 0 at the top. Colour is linear (scene-referred).
+/// An image may be a region of a larger frame (a tile): its pixels are the
+/// frame's [x, x + width) x [y, y + height) (OpenEXR's data window), and the
+/// frame is full_width x full_height (its display window; 0: the image itself).
 struct Image {
   int width = 0, height = 0;
   std::vector<std::string> channels;  ///< e.g. R G B A Z coverage
   std::vector<float> data;            ///< width * height * channels.size()
+  int x = 0, y = 0;                   ///< where pixel (0, 0) lies in the frame
+  int full_width = 0, full_height = 0;
 
   Image() = default;
   Image(int w, int h, std::vector<std::string> names)
@@ -23,6 +28,8 @@ struct Image {
   const float* pixel(int x, int y) const {
     return data.data() + (size_t(y) * width + x) * channels.size();
   }
+  int frame_width() const { return full_width > 0 ? full_width : width; }
+  int frame_height() const { return full_height > 0 ? full_height : height; }
   /// Index of a channel by name, or -1.
   int channel(const std::string& name) const {
     for (size_t i = 0; i < channels.size(); ++i)

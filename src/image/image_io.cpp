@@ -67,6 +67,11 @@ std::string preview_path(const std::string& exr_path) {
 
 void write_exr(const std::string& path, const Image& img, AtomicOutputs* outputs) {
   OIIO::ImageSpec spec(img.width, img.height, img.nchannels(), OIIO::TypeDesc::FLOAT);
+  // A tile's data window is its region; the display window is the whole frame, so
+  // oiiotool --over / --paste puts tiles back together.
+  spec.x = img.x, spec.y = img.y;
+  spec.full_x = 0, spec.full_y = 0;
+  spec.full_width = img.frame_width(), spec.full_height = img.frame_height();
   spec.channelnames = img.channels;
   spec.alpha_channel = img.channel("A");
   spec.z_channel = img.channel("Z");
@@ -101,6 +106,8 @@ Image read_image(const std::string& path) {
   if (!in) throw InputError(path + ": cannot read image: " + OIIO::geterror());
   const OIIO::ImageSpec& spec = in->spec();
   Image img(spec.width, spec.height, spec.channelnames);
+  img.x = spec.x - spec.full_x, img.y = spec.y - spec.full_y;
+  img.full_width = spec.full_width, img.full_height = spec.full_height;
   if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, img.data.data()))
     throw InputError(path + ": cannot read image: " + in->geterror());
   return img;
@@ -109,11 +116,16 @@ Image read_image(const std::string& path) {
 namespace {
 
 void check_comparable(const Image& a, const Image& b, int channels) {
-  if (a.width != b.width || a.height != b.height || a.nchannels() < channels ||
-      b.nchannels() < channels)
-    throw InputError("images differ in size or channels: " + std::to_string(a.width) + "x" +
-                     std::to_string(a.height) + " vs " + std::to_string(b.width) + "x" +
-                     std::to_string(b.height));
+  auto window = [](const Image& i) {
+    std::string s = std::to_string(i.width) + "x" + std::to_string(i.height);
+    if (i.x || i.y) s += " at " + std::to_string(i.x) + "," + std::to_string(i.y);
+    return s;
+  };
+  if (a.width != b.width || a.height != b.height || a.x != b.x || a.y != b.y ||
+      a.nchannels() < channels || b.nchannels() < channels)
+    throw InputError("images differ in size, data window or channels: " + window(a) + " (" +
+                     std::to_string(a.nchannels()) + " channels) vs " + window(b) + " (" +
+                     std::to_string(b.nchannels()) + " channels)");
 }
 
 /// Both images' first `channels` as buffers, blurred by a Gaussian of `blur_radius` px.

@@ -580,8 +580,18 @@ Image render(const RasterInput& in, RasterStats* stats_out, bool progress_enable
   stats.draw_seconds = since(t2);
   glDeleteProgram(program);
 
-  Image img(W, H, {"R", "G", "B", "A", "coverage"});
-  for (size_t i = 0; i < accum.size(); ++i) img.data[i] = accum[i] / float(P);
+  // The whole frame is drawn (its passes' jitter is the frame's, so a region
+  // cut from it is the same pixels the full render has); a tile keeps its region.
+  const scene::PixelBounds region = sc.render.region();
+  Image img(region.width(), region.height(), {"R", "G", "B", "A", "coverage"});
+  img.x = region.x0, img.y = region.y0, img.full_width = W, img.full_height = H;
+  const int C = img.nchannels();
+  for (int y = 0; y < region.height(); ++y)
+    for (int x = 0; x < region.width(); ++x) {
+      const float* src = &accum[(size_t(y + region.y0) * W + size_t(x + region.x0)) * C];
+      float* dst = img.pixel(x, y);
+      for (int c = 0; c < C; ++c) dst[c] = src[c] / float(P);
+    }
   if (stats_out) *stats_out = stats;
   return img;
 }

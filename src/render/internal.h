@@ -50,23 +50,41 @@ struct PixelSampler {
   }
 };
 
+/// The 16 x 16 tiles of `region` (pixel bounds of the frame), over TBB; f(x0, y0,
+/// x1, y1) gets each tile's frame pixels [x0, x1) x [y0, y1).
 template <class F>
-inline void for_each_tile(int width, int height, int threads, Progress* progress, F&& f) {
+inline void for_each_tile(const scene::PixelBounds& region, int threads, Progress* progress,
+                          F&& f) {
   const int T = 16;
-  const int tx = (width + T - 1) / T, ty = (height + T - 1) / T;
+  const int tx = (region.width() + T - 1) / T, ty = (region.height() + T - 1) / T;
   tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
   arena.execute([&] {
     tbb::parallel_for(
         tbb::blocked_range<int>(0, tx * ty, 1),
         [&](const tbb::blocked_range<int>& r) {
           for (int t = r.begin(); t != r.end(); ++t) {
-            int x0 = (t % tx) * T, y0 = (t / tx) * T;
-            f(x0, y0, std::min(x0 + T, width), std::min(y0 + T, height));
+            int x0 = region.x0 + (t % tx) * T, y0 = region.y0 + (t / tx) * T;
+            f(x0, y0, std::min(x0 + T, region.x1), std::min(y0 + T, region.y1));
             if (progress) progress->advance();
           }
         },
         tbb::simple_partitioner());
   });
+}
+
+/// The number of tiles for_each_tile visits in `region`.
+inline int tile_count(const scene::PixelBounds& region) {
+  return ((region.width() + 15) / 16) * ((region.height() + 15) / 16);
+}
+
+/// The film of `region` in a width x height frame: its pixels are the region's
+/// (pixel(px - region.x0, py - region.y0)), its data window is the region.
+inline Image region_image(const scene::PixelBounds& region, int width, int height,
+                          std::vector<std::string> channels) {
+  Image img(region.width(), region.height(), std::move(channels));
+  img.x = region.x0, img.y = region.y0;
+  img.full_width = width, img.full_height = height;
+  return img;
 }
 
 /// Fills `stats` (if given) at the end of a render that began at t0.

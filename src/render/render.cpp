@@ -155,12 +155,12 @@ Image render(const RenderInput& in, RenderStats* stats, bool progress_enabled) {
   const int W = sc.render.width, H = sc.render.height, N = sc.render.spp;
   PinholeCamera cam(sc.camera, W, H);
   PixelSampler sampler(N, sc.render.filter_radius);
-  Image img(W, H, {"R", "G", "B", "A", "Z", "coverage"});
+  const scene::PixelBounds region = sc.render.region();
+  Image img = detail::region_image(region, W, H, {"R", "G", "B", "A", "Z", "coverage"});
   std::atomic<uint64_t> camera_rays{0}, shadow_rays{0};
-  const int tiles = ((W + 15) / 16) * ((H + 15) / 16);
-  Progress progress("rendering", tiles, progress_enabled);
+  Progress progress("rendering", detail::tile_count(region), progress_enabled);
   auto t0 = std::chrono::steady_clock::now();
-  for_each_tile(W, H, sc.render.threads, &progress, [&](int x0, int y0, int x1, int y1) {
+  for_each_tile(region, sc.render.threads, &progress, [&](int x0, int y0, int x1, int y1) {
     Shader shader{in, sc};
     std::vector<Vec2> samples(N);
     uint64_t rays = 0;
@@ -187,7 +187,7 @@ Image render(const RenderInput& in, RenderStats* stats, bool progress_enabled) {
             sum += shader.shade_head(*h, cam.eye, dir);
           }
         }
-        float* p = img.pixel(px, py);
+        float* p = img.pixel(px - region.x0, py - region.y0);
         Vec3 c = sum / float(N);
         p[0] = c.x, p[1] = c.y, p[2] = c.z;
         p[3] = float(hits) / N;
@@ -209,24 +209,25 @@ uint64_t trace_bare(const scene::Scene& sc, const accel::RenderScene& bare, doub
   Vec3 L = sc.lights.empty() ? Vec3(0, 1, 0) : sc.lights[0].direction;
   std::atomic<uint64_t> total{0};
   auto t0 = std::chrono::steady_clock::now();
-  for_each_tile(W, H, sc.render.threads, nullptr, [&](int x0, int y0, int x1, int y1) {
-    std::vector<Vec2> samples(N);
-    uint64_t rays = 0;
-    for (int py = y0; py < y1; ++py)
-      for (int px = x0; px < x1; ++px) {
-        sampler.generate(sc.seed, px, py, W, samples.data());
-        for (int k = 0; k < N; ++k) {
-          Vec3 dir = cam.direction(samples[k].x, samples[k].y);
-          ++rays;
-          auto h = bare.intersect(cam.eye, dir, 0.0f, INFINITY);
-          if (!h) continue;
-          Vec3 x = cam.eye + h->t * dir;
-          ++rays;
-          bare.occluded(x + 1e-4f * glm::normalize(h->ng), L, 1e-4f, INFINITY);
-        }
-      }
-    total += rays;
-  });
+  for_each_tile(sc.render.region(), sc.render.threads, nullptr,
+                [&](int x0, int y0, int x1, int y1) {
+                  std::vector<Vec2> samples(N);
+                  uint64_t rays = 0;
+                  for (int py = y0; py < y1; ++py)
+                    for (int px = x0; px < x1; ++px) {
+                      sampler.generate(sc.seed, px, py, W, samples.data());
+                      for (int k = 0; k < N; ++k) {
+                        Vec3 dir = cam.direction(samples[k].x, samples[k].y);
+                        ++rays;
+                        auto h = bare.intersect(cam.eye, dir, 0.0f, INFINITY);
+                        if (!h) continue;
+                        Vec3 x = cam.eye + h->t * dir;
+                        ++rays;
+                        bare.occluded(x + 1e-4f * glm::normalize(h->ng), L, 1e-4f, INFINITY);
+                      }
+                    }
+                  total += rays;
+                });
   if (seconds)
     *seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return total;

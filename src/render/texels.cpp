@@ -701,12 +701,12 @@ Image TexelIntegrator::render(RenderStats* stats, bool progress_enabled) const {
   PinholeCamera cam(sc.camera, W, H);
   detail::PixelSampler sampler(N, sc.render.filter_radius);
   const float pixel_angle = 2.0f * std::tan(radians(sc.camera.fov_y) * 0.5f) / float(H);
-  Image img(W, H, {"R", "G", "B", "A", "Z", "coverage"});
+  const scene::PixelBounds region = sc.render.region();
+  Image img = detail::region_image(region, W, H, {"R", "G", "B", "A", "Z", "coverage"});
   std::atomic<uint64_t> camera_rays{0}, shadow_rays{0};
-  const int tiles = ((W + 15) / 16) * ((H + 15) / 16);
-  Progress progress("rendering texels", tiles, progress_enabled);
+  Progress progress("rendering texels", detail::tile_count(region), progress_enabled);
   auto t0 = std::chrono::steady_clock::now();
-  detail::for_each_tile(W, H, sc.render.threads, &progress, [&](int x0, int y0, int x1, int y1) {
+  detail::for_each_tile(region, sc.render.threads, &progress, [&](int x0, int y0, int x1, int y1) {
     Scratch scratch;
     std::vector<Vec2> samples(N);
     uint64_t rays = 0, shadows = 0;
@@ -748,7 +748,7 @@ Image TexelIntegrator::render(RenderStats* stats, bool progress_enabled) const {
             sum += rad.transmittance * sc.render.background;
           }
         }
-        float* p = img.pixel(px, py);
+        float* p = img.pixel(px - region.x0, py - region.y0);
         Vec3 c = sum / float(N);
         p[0] = c.x, p[1] = c.y, p[2] = c.z;
         p[3] = alpha / N;

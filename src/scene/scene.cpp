@@ -191,6 +191,18 @@ void read_camera(ReadContext& ctx, const json* j, Camera& c) {
   r.vec3("look_at", c.look_at);
   r.vec3("up", c.up);
   r.number("fov_y", c.fov_y, 0.0f, 179.0f, true);
+  if (const json* o = r.take("orbit")) {
+    ObjectReader orbit(ctx, o, "/camera/orbit");
+    orbit.vec3("axis", c.orbit.axis, -1e6f, 1e6f);
+    orbit.number("degrees", c.orbit.degrees, -36000.0f, 36000.0f);
+    c.orbit.frames = 0;
+    orbit.integer("frames", c.orbit.frames, 1, 1000000);
+    orbit.vec3("center", c.orbit.center);
+    if (orbit.ok() && c.orbit.frames == 0)
+      ctx.problem("/camera/orbit/frames", "is required: the number of frames, 1..1000000");
+    if (orbit.ok() && glm::length(c.orbit.axis) < 1e-6f)
+      ctx.problem("/camera/orbit/axis", "must not be zero");
+  }
   if (r.ok()) {
     Vec3 f = c.look_at - c.position;
     if (glm::length(f) < 1e-6f)
@@ -410,6 +422,19 @@ void read_render(ReadContext& ctx, const json* j, RenderSettings& s) {
   r.vec3("ambient", s.ambient, 0.0f, 1e6f);
   r.number("exposure", s.exposure, 0.0f, 1e6f, true);
   r.integer("curve_splits", s.curve_splits, 1, 16);
+  if (const json* b = r.take("pixel_bounds")) {
+    // [x0, x1, y0, y1], half-open pixel ranges; checked against the size in validate.
+    const bool ok =
+        b->is_array() && b->size() == 4 && std::all_of(b->begin(), b->end(), [](const json& v) {
+          return v.is_number_integer() && v.get<int64_t>() >= 0 && v.get<int64_t>() <= 16384;
+        });
+    if (!ok)
+      ctx.problem("/render/pixel_bounds",
+                  "must be [x0, x1, y0, y1]: four integers 0..16384 (got " + b->dump() + ")");
+    else
+      s.pixel_bounds = {(*b)[0].get<int>(), (*b)[1].get<int>(), (*b)[2].get<int>(),
+                        (*b)[3].get<int>()};
+  }
   ObjectReader t(ctx, r.take("texel"), "/render/texel");
   t.number("tolerance", s.texel.tolerance, 0.0f, 10.0f, true);
   t.integer("density_resolution", s.texel.density_resolution, 1, 256);
@@ -633,6 +658,38 @@ void parse_into(Scene& s, const std::string& text, const std::string& name,
 }
 
 }  // namespace
+
+Camera orbit_camera(const Camera& c, int frame) {
+  if (c.orbit.frames <= 0) return c;
+  const float angle = radians(c.orbit.degrees * float(frame) / float(c.orbit.frames));
+  const Mat3 R = rotation_axis(glm::normalize(c.orbit.axis), angle);
+  Camera out = c;
+  out.position = c.orbit.center + R * (c.position - c.orbit.center);
+  out.look_at = c.orbit.center + R * (c.look_at - c.orbit.center);
+  out.up = R * c.up;
+  return out;
+}
+
+std::string pixel_bounds_problem(const PixelBounds& b, int width, int height) {
+  if (b.whole()) return "";
+  auto str = [](int v) { return std::to_string(v); };
+  if (b.x0 < 0 || b.y0 < 0 || b.x0 >= b.x1 || b.y0 >= b.y1)
+    return "must be x0 < x1 and y0 < y1, none negative (got " + str(b.x0) + "," + str(b.x1) + "," +
+           str(b.y0) + "," + str(b.y1) + ")";
+  if (b.x1 > width || b.y1 > height)
+    return "must lie within the " + str(width) + "x" + str(height) + " frame (got x1 " + str(b.x1) +
+           ", y1 " + str(b.y1) + "; the ranges are half-open)";
+  return "";
+}
+
+uint64_t sample_seed(uint64_t seed, int frame) {
+  if (frame == 0) return seed;
+  // SplitMix64 of (seed, frame): the frames' sample patterns are unrelated.
+  uint64_t z = seed + 0x9e3779b97f4a7c15ull * (uint64_t(frame) + 1);
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+  return z ^ (z >> 31);
+}
 
 Scene default_scene() {
   Scene s;

@@ -18,13 +18,26 @@
 
 namespace tressel::scene {
 
+/// A turntable: frame k of `frames` turns the camera (position, look_at, up) by
+/// degrees * k / frames about `axis` through `center`. frames 0: no orbit.
+struct Orbit {
+  Vec3 axis{0, 1, 0};
+  float degrees = 360.0f;
+  int frames = 0;
+  Vec3 center{0};
+};
+
 /// Pinhole camera. World units; fov_y in degrees.
 struct Camera {
   Vec3 position{2.6f, 1.2f, 6.9f};
   Vec3 look_at{0, -0.15f, 0};
   Vec3 up{0, 1, 0};
   float fov_y = 29.0f;
+  Orbit orbit;
 };
+
+/// The camera of frame `frame` (0 .. orbit.frames - 1) of the camera's orbit.
+Camera orbit_camera(const Camera& c, int frame);
 
 enum class LightType { directional, point };
 /// The string table shared by the scene parser and any CLI that names light types.
@@ -96,6 +109,16 @@ struct TexelSettings {
   int light_samples_along = 3;
 };
 
+/// A region of the frame, in pbrt-v4's --pixelbounds convention: pixels
+/// [x0, x1) x [y0, y1), x right and y down from the top-left corner. The default
+/// (all zero) is the whole frame.
+struct PixelBounds {
+  int x0 = 0, x1 = 0, y0 = 0, y1 = 0;
+  bool whole() const { return x0 == 0 && x1 == 0 && y0 == 0 && y1 == 0; }
+  int width() const { return x1 - x0; }
+  int height() const { return y1 - y0; }
+};
+
 /// Render settings; the CLI may override these (and output).
 struct RenderSettings {
   RenderMode mode = RenderMode::strands;
@@ -110,7 +133,23 @@ struct RenderSettings {
   float exposure = 1.0f;  ///< PNG preview only; the EXR stays scene-referred
   int curve_splits = 4;   ///< exact de Casteljau pieces per segment in the BVH (speed only)
   TexelSettings texel;
+  PixelBounds pixel_bounds;  ///< the region to render (a tile); whole() = the frame
+  /// Frame of the camera's orbit (0 without one); seeds the pixel samples with
+  /// (seed, frame), so the frames of a turntable do not share their noise.
+  int frame = 0;
+
+  /// The region rendered: pixel_bounds, or the whole width x height frame.
+  PixelBounds region() const {
+    return pixel_bounds.whole() ? PixelBounds{0, width, 0, height} : pixel_bounds;
+  }
 };
+
+/// Why `b` is not a region of a width x height frame (empty when it is).
+std::string pixel_bounds_problem(const PixelBounds& b, int width, int height);
+
+/// The seed of the pixel samples: the scene's seed for frame 0, else one derived
+/// from (seed, frame). The hair's seed stays the scene's: every frame draws the same hair.
+uint64_t sample_seed(uint64_t seed, int frame);
 
 /// Hair made elsewhere: a cyHair (.hair) file rendered instead of the styled
 /// hair, placed by `transform` (p_world = translation + rotation(p * scale)).

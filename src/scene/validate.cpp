@@ -120,10 +120,10 @@ void check_layout(ReadContext& ctx, const Scene& sc) {
       std::string p = "/scalp/groups/" + std::to_string(g) + "/rects/" + std::to_string(k);
       for (auto [key, hi] : {std::pair<const char*, int>{"i", r.i1}, {"j", r.j1}})
         if (hi >= n)
-          ctx.problem(p + "/" + key, "cell " + std::to_string(hi) +
-                                         " is outside the grid of /scalp/subdivisions n = " +
-                                         std::to_string(n) + " (cells 0.." +
-                                         std::to_string(n - 1) + ")");
+          ctx.problem(p + "/" + key,
+                      "cell " + std::to_string(hi) +
+                          " is outside the grid of /scalp/subdivisions n = " + std::to_string(n) +
+                          " (cells 0.." + std::to_string(n - 1) + ")");
     }
 }
 
@@ -139,6 +139,9 @@ std::vector<std::string> validation_problems(const Scene& sc) {
   ReadContext ctx;
   ctx.name = sc.source;
   ctx.positions = sc.positions;
+  const std::string bounds =
+      pixel_bounds_problem(sc.render.pixel_bounds, sc.render.width, sc.render.height);
+  if (!bounds.empty()) ctx.problem("/render/pixel_bounds", bounds);
   if (sc.head.source == HeadSource::obj)
     check_file(ctx, "/head/path", resolve_path(sc, sc.head.path), "head OBJ");
   if (!sc.hair_file.path.empty()) check_file(ctx, "/hair/path", sc.hair_file.path, "hair file");

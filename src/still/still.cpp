@@ -237,8 +237,17 @@ ModeChoice choose_mode(const scene::Scene& sc, const scene::Model& model) {
   return c;
 }
 
-Result render(const scene::Scene& sc, const scene::Model& model, accel::Device& device,
+scene::Scene frame_view(const scene::Scene& sc) {
+  scene::Scene f = sc;
+  f.camera = scene::orbit_camera(sc.camera, sc.render.frame);
+  f.seed = scene::sample_seed(sc.seed, sc.render.frame);
+  return f;
+}
+
+Result render(const scene::Scene& scene_in, const scene::Model& model, accel::Device& device,
               bool progress) {
+  // The frame's camera and sample seed (the model was built with the scene's own seed).
+  const scene::Scene sc = scene_in.render.frame == 0 ? scene_in : frame_view(scene_in);
   Result r;
   auto t0 = std::chrono::steady_clock::now();
   const ModeChoice choice = choose_mode(sc, model);

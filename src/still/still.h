@@ -45,7 +45,12 @@ struct ModeChoice {
 /// fibre_pixels against kTexelFibrePixels (strands for hair from a file).
 ModeChoice choose_mode(const scene::Scene& scene, const scene::Model& model);
 
-/// Renders `model` (built from `scene`) with the renderer `scene.render.mode` names.
+/// The scene as frame render.frame draws it: the camera turned along its orbit,
+/// and the pixel samples seeded by (seed, frame) (scene::sample_seed).
+scene::Scene frame_view(const scene::Scene& scene);
+
+/// Renders `model` (built from `scene`) with the renderer `scene.render.mode` names,
+/// frame scene.render.frame (frame_view), the pixels of scene.render.pixel_bounds.
 /// Throws InputError where the mode cannot draw this scene (texels need curly volumes).
 Result render(const scene::Scene& scene, const scene::Model& model, accel::Device& device,
               bool progress);

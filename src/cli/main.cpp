@@ -34,6 +34,7 @@ struct RenderOptions {
   bool mode_given = false;
   bool quiet = false, no_preview = false;
   std::string pixel_bounds;  ///< "x0,x1,y0,y1", or empty: the whole frame
+  std::string layers;        ///< "all", a list, or empty: the scene's output.layers
   int frame = -1;            ///< -1: not given
 };
 
@@ -202,6 +203,7 @@ int cmd_render(const RenderOptions& o) {
                        std::to_string(frames) + " frames (0.." + std::to_string(frames - 1) + ")");
     sc.render.frame = o.frame;
   }
+  if (!o.layers.empty()) sc.output.layers = scene::parse_layers(o.layers, "--layers " + o.layers);
   if (!o.output.empty()) sc.output.path = o.output;
   sc.output.path = frame_path(sc.output.path, o.frame);
   if (o.no_preview) sc.output.preview = false;
@@ -224,6 +226,7 @@ int cmd_render(const RenderOptions& o) {
   scene::Model model = scene::build_model(sc, device);
   print_warnings(model.scalp);
   still::Result r = still::render(sc, model, device, !o.quiet);
+  for (const std::string& w : r.warnings) std::fprintf(stderr, "tressel: warning: %s\n", w.c_str());
   // The EXR and its preview are renamed together: all or nothing.
   AtomicOutputs outputs;
   image::write_exr(sc.output.path, r.image, &outputs);
@@ -486,6 +489,10 @@ int main(int argc, char** argv) {
                    "Frame K of the scene's camera.orbit (0..frames-1); output names take the "
                    "frame number (#### or %04d in -o, else .NNNN before .exr)")
       ->check(CLI::Range(0, 1000000));
+  render->add_option("--layers", ro.layers,
+                     "Compositing layers in the EXR besides R G B A Z coverage: all, or a list "
+                     "of diffuse,specular,ambient,background,shadow,tangent,group_id (strands "
+                     "mode); default: the scene's output.layers");
   render->add_flag("-q,--quiet", ro.quiet, "No progress line and no stats");
   render->add_flag("--no-preview", ro.no_preview, "Do not write the PNG preview");
 

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace tressel {
@@ -16,6 +17,8 @@ struct Image {
   std::vector<float> data;            ///< width * height * channels.size()
   int x = 0, y = 0;                   ///< where pixel (0, 0) lies in the frame
   int full_width = 0, full_height = 0;
+  /// Header attributes (name, text) written with the pixels, e.g. the group id table.
+  std::vector<std::pair<std::string, std::string>> attributes;
 
   Image() = default;
   Image(int w, int h, std::vector<std::string> names)

@@ -80,6 +80,7 @@ void write_exr(const std::string& path, const Image& img, AtomicOutputs* outputs
   // OpenEXR gets a DateTime unless one is given: a fixed one keeps the same
   // image byte-identical from run to run.
   spec.attribute("DateTime", "2000:01:01 00:00:00");
+  for (const auto& [name, text] : img.attributes) spec.attribute(name, text);
   write_atomically(path, "openexr", spec, OIIO::TypeDesc::FLOAT, img.data.data(), outputs);
 }
 
@@ -108,6 +109,9 @@ Image read_image(const std::string& path) {
   Image img(spec.width, spec.height, spec.channelnames);
   img.x = spec.x - spec.full_x, img.y = spec.y - spec.full_y;
   img.full_width = spec.full_width, img.full_height = spec.full_height;
+  for (const auto& a : spec.extra_attribs)  // Tressel's own header attributes round-trip
+    if (a.name().string().rfind("tressel/", 0) == 0 && a.type() == OIIO::TypeDesc::STRING)
+      img.attributes.push_back({a.name().string(), a.get_string()});
   if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, img.data.data()))
     throw InputError(path + ": cannot read image: " + in->geterror());
   return img;

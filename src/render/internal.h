@@ -111,10 +111,11 @@ inline LightSample sample_light(const scene::Light& l, const Vec3& x) {
 }
 
 /// Lambert skin at a head hit, lit by every light; `visibility(light, shadow_origin,
-/// light_sample)` says how much of each light arrives.
+/// light_sample)` says how much of each light arrives (it is asked only for lights
+/// the skin faces). With `ambient`, that term of the result is also stored there.
 template <class Visibility>
 Vec3 shade_skin(const TriMesh& mesh, const scene::Scene& sc, const accel::Hit& h, const Vec3& org,
-                const Vec3& dir, Visibility&& visibility) {
+                const Vec3& dir, Visibility&& visibility, Vec3* ambient = nullptr) {
   const auto& tri = mesh.triangles[h.prim];
   Vec3 ng = glm::normalize(h.ng);
   if (glm::dot(ng, dir) > 0) ng = -ng;
@@ -128,6 +129,7 @@ Vec3 shade_skin(const TriMesh& mesh, const scene::Scene& sc, const accel::Hit& h
   Vec3 shadow_org = x + ng * (1e-4f * (1.0f + glm::length(x)));
   const Vec3& albedo = mesh.face_colors.empty() ? sc.material.skin.color : mesh.face_colors[h.prim];
   Vec3 L_out = sc.render.ambient * albedo;
+  if (ambient) *ambient = L_out;
   for (const scene::Light& l : sc.lights) {
     LightSample ls = sample_light(l, x);
     float c = glm::dot(n, ls.L);

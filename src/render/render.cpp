@@ -30,12 +30,43 @@ Vec3 PinholeCamera::direction(float x, float y) const {
                         up * (1.0f - 2.0f * y / height));
 }
 
-Vec3 kajiya_kay(const scene::KajiyaKay& m, const Vec3& T, const Vec3& L, const Vec3& E) {
+namespace {
+/// Kajiya-Kay's two terms: diffuse and specular.
+std::pair<Vec3, Vec3> kajiya_kay_terms(const scene::KajiyaKay& m, const Vec3& T, const Vec3& L,
+                                       const Vec3& E) {
   float tl = glm::dot(T, L), te = glm::dot(T, E);
   float sin_tl = std::sqrt(std::fmax(0.0f, 1.0f - tl * tl));
   float sin_te = std::sqrt(std::fmax(0.0f, 1.0f - te * te));
   float cos_spec = std::fmax(0.0f, tl * te + sin_tl * sin_te);
-  return m.kd * sin_tl * m.color + m.ks * std::pow(cos_spec, m.exponent) * m.specular_color;
+  return {m.kd * sin_tl * m.color, m.ks * std::pow(cos_spec, m.exponent) * m.specular_color};
+}
+}  // namespace
+
+Vec3 kajiya_kay(const scene::KajiyaKay& m, const Vec3& T, const Vec3& L, const Vec3& E) {
+  auto [d, sp] = kajiya_kay_terms(m, T, L, E);
+  return d + sp;
+}
+
+std::vector<std::string> render_channels(const scene::Scene& sc) {
+  std::vector<std::string> ch{"R", "G", "B", "A", "Z", "coverage"};
+  for (scene::Layer l : sc.output.layers) {
+    const std::string name = scene::layer_names()[size_t(l)];
+    switch (l) {
+      case scene::Layer::shadow:
+        for (size_t k = 0; k < sc.lights.size(); ++k)
+          ch.push_back("shadow.light" + std::to_string(k));
+        break;
+      case scene::Layer::tangent:
+        for (const char* c : {"X", "Y", "Z"}) ch.push_back(name + "." + c);
+        break;
+      case scene::Layer::group_id:
+        ch.push_back(name);
+        break;
+      default:
+        for (const char* c : {"R", "G", "B"}) ch.push_back(name + "." + c);
+    }
+  }
+  return ch;
 }
 
 accel::CurveSet make_curve_set(const hair::Strands& strands, float opacity, int splits) {
@@ -75,10 +106,18 @@ namespace {
 using detail::for_each_tile;
 using detail::PixelSampler;
 
+/// One camera sample's radiance by term, and each light's visibility, for the layers.
+struct Parts {
+  Vec3 diffuse{0}, specular{0}, ambient{0};
+  std::vector<float> visibility;  ///< per light
+  Vec3 tangent{0};
+};
+
 struct Shader {
   const RenderInput& in;
   const scene::Scene& sc;
   uint64_t shadow_rays = 0;
+  Parts* parts = nullptr;  ///< filled by shade_hair and shade_head when layers are written
 
   using LightSample = detail::LightSample;
   static LightSample sample_light(const scene::Light& l, const Vec3& x) {
@@ -130,21 +169,136 @@ struct Shader {
     scene::KajiyaKay m = sc.material.hair;
     if (hair < cs.hair_color.size() && cs.hair_color[hair].x >= 0) m.color = cs.hair_color[hair];
     Vec3 L_out = sc.render.ambient * m.color;
+    if (parts) {
+      parts->ambient = L_out, parts->tangent = T, parts->diffuse = parts->specular = Vec3(0);
+      std::fill(parts->visibility.begin(), parts->visibility.end(), 0.0f);
+    }
     for (const scene::Light& l : sc.lights) {
       LightSample ls = sample_light(l, x);
-      Vec3 f = kajiya_kay(m, T, ls.L, dir);
+      auto [fd, fs] = kajiya_kay_terms(m, T, ls.L, dir);
+      Vec3 f = fd + fs;
       if (f.x + f.y + f.z <= 0) continue;
       float v = hair_visibility(l, x, ls, hair, h);
       L_out += v * ls.intensity * f;
+      if (parts) {
+        parts->diffuse += v * ls.intensity * fd;
+        parts->specular += v * ls.intensity * fs;
+        parts->visibility[size_t(&l - sc.lights.data())] = v;
+      }
     }
     return L_out;
   }
 
   Vec3 shade_head(const accel::Hit& h, const Vec3& org, const Vec3& dir) {
-    return detail::shade_skin(*in.head, sc, h, org, dir,
-                              [&](const scene::Light& l, const Vec3& x, const LightSample& ls) {
-                                return visibility(l, x, ls, UINT32_MAX);
-                              });
+    if (parts) std::fill(parts->visibility.begin(), parts->visibility.end(), 0.0f);
+    Vec3 ambient(0);
+    Vec3 L = detail::shade_skin(
+        *in.head, sc, h, org, dir,
+        [&](const scene::Light& l, const Vec3& x, const LightSample& ls) {
+          float v = visibility(l, x, ls, UINT32_MAX);
+          if (parts) parts->visibility[size_t(&l - sc.lights.data())] = v;
+          return v;
+        },
+        &ambient);
+    if (parts)
+      parts->ambient = ambient, parts->diffuse = L - ambient, parts->tangent = Vec3(0),
+      parts->specular = Vec3(0);
+    return L;
+  }
+};
+
+}  // namespace
+
+namespace {
+
+/// Where each layer's channels start in a pixel, -1 for a layer not written.
+struct LayerSlots {
+  int diffuse = -1, specular = -1, ambient = -1, background = -1, shadow = -1, tangent = -1,
+      group_id = -1;
+  bool any = false;
+  explicit LayerSlots(const scene::Scene& sc) {
+    int c = 6;
+    for (scene::Layer l : sc.output.layers) {
+      any = true;
+      int* slot = nullptr;
+      int width = 3;
+      switch (l) {
+        case scene::Layer::diffuse:
+          slot = &diffuse;
+          break;
+        case scene::Layer::specular:
+          slot = &specular;
+          break;
+        case scene::Layer::ambient:
+          slot = &ambient;
+          break;
+        case scene::Layer::background:
+          slot = &background;
+          break;
+        case scene::Layer::shadow:
+          slot = &shadow, width = int(sc.lights.size());
+          break;
+        case scene::Layer::tangent:
+          slot = &tangent;
+          break;
+        case scene::Layer::group_id:
+          slot = &group_id, width = 1;
+          break;
+      }
+      *slot = c;
+      c += width;
+    }
+  }
+};
+
+/// A pixel's layer sums over its samples.
+struct LayerSums {
+  Vec3 diffuse{0}, specular{0}, ambient{0}, background{0}, tangent{0};
+  std::vector<float> visibility;
+  std::vector<std::pair<uint32_t, int>> groups;  ///< (group id, samples), few per pixel
+  int hair_samples = 0;
+
+  void reset(size_t lights) {
+    *this = LayerSums();
+    visibility.assign(lights, 0.0f);
+  }
+  void add(const Parts& p) {
+    diffuse += p.diffuse, specular += p.specular, ambient += p.ambient;
+    for (size_t k = 0; k < visibility.size(); ++k) visibility[k] += p.visibility[k];
+  }
+  void add_miss(const Vec3& bg) {
+    background += bg;
+    for (float& v : visibility) v += 1.0f;
+  }
+  void add_group(uint32_t id) {
+    for (auto& g : groups)
+      if (g.first == id) return void(++g.second);
+    groups.push_back({id, 1});
+  }
+  /// The group most samples hit; ties go to the lower id; 0 for none.
+  uint32_t majority() const {
+    uint32_t best = 0;
+    int count = 0;
+    for (const auto& g : groups)
+      if (g.second > count || (g.second == count && g.first < best))
+        best = g.first, count = g.second;
+    return best;
+  }
+  void write(const LayerSlots& s, float* p, int n) const {
+    auto put = [&](int slot, const Vec3& v) {
+      if (slot >= 0) p[slot] = v.x / n, p[slot + 1] = v.y / n, p[slot + 2] = v.z / n;
+    };
+    put(s.diffuse, diffuse);
+    put(s.specular, specular);
+    put(s.ambient, ambient);
+    put(s.background, background);
+    if (s.tangent >= 0 && hair_samples > 0) {
+      const Vec3 t = tangent / float(hair_samples);
+      p[s.tangent] = t.x, p[s.tangent + 1] = t.y, p[s.tangent + 2] = t.z;
+    }
+    if (s.shadow >= 0)
+      for (size_t k = 0; k < visibility.size(); ++k) p[s.shadow + int(k)] = visibility[k] / n;
+    if (s.group_id >= 0) p[s.group_id] = float(majority());
   }
 };
 
@@ -156,12 +310,19 @@ Image render(const RenderInput& in, RenderStats* stats, bool progress_enabled) {
   PinholeCamera cam(sc.camera, W, H);
   PixelSampler sampler(N, sc.render.filter_radius);
   const scene::PixelBounds region = sc.render.region();
-  Image img = detail::region_image(region, W, H, {"R", "G", "B", "A", "Z", "coverage"});
+  Image img = detail::region_image(region, W, H, render_channels(sc));
+  const LayerSlots slots(sc);
   std::atomic<uint64_t> camera_rays{0}, shadow_rays{0};
   Progress progress("rendering", detail::tile_count(region), progress_enabled);
   auto t0 = std::chrono::steady_clock::now();
   for_each_tile(region, sc.render.threads, &progress, [&](int x0, int y0, int x1, int y1) {
     Shader shader{in, sc};
+    Parts parts;
+    LayerSums layers;
+    if (slots.any) {
+      parts.visibility.resize(sc.lights.size());
+      shader.parts = &parts;
+    }
     std::vector<Vec2> samples(N);
     uint64_t rays = 0;
     for (int py = y0; py < y1; ++py)
@@ -170,12 +331,14 @@ Image render(const RenderInput& in, RenderStats* stats, bool progress_enabled) {
         Vec3 sum(0);
         int hits = 0, hair_hits = 0;
         float zmin = INFINITY;
+        if (slots.any) layers.reset(sc.lights.size());
         for (int k = 0; k < N; ++k) {
           Vec3 dir = cam.direction(samples[k].x, samples[k].y);
           ++rays;
           auto h = in.accel->intersect(cam.eye, dir, 0.0f, INFINITY);
           if (!h) {
             sum += sc.render.background;
+            if (slots.any) layers.add_miss(sc.render.background);
             continue;
           }
           ++hits;
@@ -183,9 +346,16 @@ Image render(const RenderInput& in, RenderStats* stats, bool progress_enabled) {
           if (h->geom == 1) {
             ++hair_hits;
             sum += shader.shade_hair(*h, cam.eye, dir);
+            if (slots.any) {
+              const uint32_t hair = in.curves->segment_hair[h->prim];
+              layers.tangent += parts.tangent;
+              ++layers.hair_samples;
+              layers.add_group(hair < in.hair_group.size() ? in.hair_group[hair] : 0);
+            }
           } else {
             sum += shader.shade_head(*h, cam.eye, dir);
           }
+          if (slots.any) layers.add(parts);
         }
         float* p = img.pixel(px - region.x0, py - region.y0);
         Vec3 c = sum / float(N);
@@ -193,6 +363,7 @@ Image render(const RenderInput& in, RenderStats* stats, bool progress_enabled) {
         p[3] = float(hits) / N;
         p[4] = hits ? zmin : 0.0f;
         p[5] = float(hair_hits) / N;
+        if (slots.any) layers.write(slots, p, N);
       }
     camera_rays += rays;
     shadow_rays += shader.shadow_rays;

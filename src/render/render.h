@@ -49,11 +49,26 @@ struct RenderInput {
   /// were made from, with curve_splits pieces per segment); the head's shadow is traced.
   const TexelIntegrator* texel_shadows = nullptr;
   const hair::Strands* strands = nullptr;
+  /// For the group_id layer: per hair, its group's id (1 + the group's index in the
+  /// scalp), 0 for none; empty: 0 everywhere.
+  std::vector<uint32_t> hair_group = {};
 };
 
-/// Renders channels R G B A Z coverage. A: fraction of samples that hit
-/// anything; coverage: fraction that hit hair; Z: camera-axis depth of the
-/// nearest hit (0 where nothing was hit). Deterministic for any thread count.
+/// The channels render() writes: R G B A Z coverage, then the layers of
+/// scene.output.layers (diffuse.R/G/B, specular.R/G/B, ambient.R/G/B,
+/// background.R/G/B, shadow.light0 .. per light, tangent.X/Y/Z, group_id).
+std::vector<std::string> render_channels(const scene::Scene& scene);
+
+/// Renders channels R G B A Z coverage, and the layers scene.output.layers asks
+/// for (render_channels). A: fraction of samples that hit anything; coverage:
+/// fraction that hit hair; Z: camera-axis depth of the nearest hit (0 where nothing
+/// was hit). Layers, each a mean over the pixel's samples: diffuse (Kajiya-Kay's
+/// diffuse term and the skin's Lambert term), specular, ambient and background
+/// radiance, which sum to R G B; shadow.lightK: the fraction of light K arriving
+/// (0 on skin facing away from it, 1 where a sample misses); tangent: the mean
+/// root-to-tip unit tangent over the samples that hit hair; group_id: the id of
+/// the group most of the pixel's hair samples hit (ties: the lower id), 0 for none.
+/// Deterministic for any thread count.
 Image render(const RenderInput& in, RenderStats* stats, bool progress);
 
 /// The bench's baseline: the same camera samples traced with bare Embree (a

@@ -40,6 +40,8 @@ const std::string& default_scene_json() {
     "look_at": [0.0, -0.15, 0.0],
     "up": [0.0, 1.0, 0.0],
     "fov_y": 29.0
+    // "orbit": { "axis": [0, 1, 0], "degrees": 360, "frames": 120, "center": [0, 0, 0] }
+    // makes a turntable: `tressel render --frame K` renders frame K (docs/FARM.md)
   },
   "lights": [
     // direction points from the scene toward the light
@@ -176,7 +178,10 @@ const std::string& default_scene_json() {
     "curve_splits": 4,
     "texel": { "tolerance": 0.1, "density_resolution": 8, "steps": 4, "light_samples": 3,
                "light_samples_along": 3 }
+    // "pixel_bounds": [x0, x1, y0, y1] renders only that region (a tile; docs/FARM.md)
   },
+  // "layers": "all", or a list of "diffuse", "specular", "ambient", "background",
+  // "shadow", "tangent", "group_id", adds compositing layers to the EXR (strands mode)
   "output": { "path": "tressel.exr", "preview": true }
 }
 )json";
@@ -647,6 +652,30 @@ void parse_into(Scene& s, const std::string& text, const std::string& name,
       ObjectReader o(ctx, r.take("output"), "/output");
       o.string("path", s.output.path);
       o.boolean("preview", s.output.preview);
+      if (const json* l = o.take("layers")) {
+        // "all", or an array of layer names.
+        s.output.layers.clear();
+        std::string list;
+        for (const auto& n : layer_names()) list += (list.empty() ? "\"" : ", \"") + n + "\"";
+        if (l->is_string() && l->get<std::string>() == "all") {
+          for (size_t k = 0; k < layer_names().size(); ++k) s.output.layers.push_back(Layer(k));
+        } else if (!l->is_array()) {
+          ctx.problem("/output/layers", "must be \"all\" or an array of layer names (" + list +
+                                            "); got " + l->dump());
+        } else {
+          for (size_t i = 0; i < l->size(); ++i) {
+            const json& v = (*l)[i];
+            const auto& names = layer_names();
+            auto it = v.is_string() ? std::find(names.begin(), names.end(), v.get<std::string>())
+                                    : names.end();
+            if (it == names.end())
+              ctx.problem("/output/layers/" + std::to_string(i),
+                          "must be one of " + list + " (got " + v.dump() + ")");
+            else if (!s.output.has(Layer(it - names.begin())))
+              s.output.layers.push_back(Layer(it - names.begin()));
+          }
+        }
+      }
       if (o.ok() && s.output.path.empty()) ctx.problem("/output/path", "must not be empty");
       const std::string base = s.output.path.substr(s.output.path.find_last_of('/') + 1);
       if (o.ok() && (base == ".exr" || (!s.output.path.empty() && base.empty())))
@@ -658,6 +687,36 @@ void parse_into(Scene& s, const std::string& text, const std::string& name,
 }
 
 }  // namespace
+
+const std::vector<std::string>& layer_names() {
+  static const std::vector<std::string> names{"diffuse", "specular", "ambient", "background",
+                                              "shadow",  "tangent",  "group_id"};
+  return names;
+}
+
+std::vector<Layer> parse_layers(const std::string& text, const std::string& what) {
+  std::vector<Layer> out;
+  const auto& names = layer_names();
+  if (text == "all") {
+    for (size_t k = 0; k < names.size(); ++k) out.push_back(Layer(k));
+    return out;
+  }
+  std::stringstream in(text);
+  std::string name;
+  while (std::getline(in, name, ',')) {
+    auto it = std::find(names.begin(), names.end(), name);
+    if (it == names.end()) {
+      std::string list;
+      for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
+      throw InputError(what + ": unknown layer \"" + name + "\" (layers: all, or a list of " +
+                       list + ")");
+    }
+    if (std::find(out.begin(), out.end(), Layer(it - names.begin())) == out.end())
+      out.push_back(Layer(it - names.begin()));
+  }
+  if (out.empty()) throw InputError(what + ": give \"all\" or a list of layer names");
+  return out;
+}
 
 Camera orbit_camera(const Camera& c, int frame) {
   if (c.orbit.frames <= 0) return c;

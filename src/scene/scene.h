@@ -5,6 +5,7 @@
 // against them); its lists (lights, groups, style operations) are its content.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <map>
 #include <string>
@@ -159,10 +160,23 @@ struct HairFile {
   bool use_colors = true;  ///< the file's colours (first point of each hair) over the material's
 };
 
+/// Compositing layers the EXR may carry besides R G B A Z coverage (strands
+/// mode; the others write the beauty only): diffuse, specular, ambient and
+/// background radiance (they sum to R G B), each light's visibility, the hair
+/// tangent, and an integer id per hair group (the table in the EXR header).
+enum class Layer { diffuse, specular, ambient, background, shadow, tangent, group_id };
+const std::vector<std::string>& layer_names();
+
 struct Output {
   std::string path = "tressel.exr";
-  bool preview = true;  ///< also write <path without .exr>.png
+  bool preview = true;        ///< also write <path without .exr>.png
+  std::vector<Layer> layers;  ///< none by default; "all" or a list in the scene file
+  bool has(Layer l) const { return std::find(layers.begin(), layers.end(), l) != layers.end(); }
 };
+
+/// Layers from "all" or a comma-separated list of layer names (the CLI's --layers);
+/// throws InputError naming `what` and the valid names.
+std::vector<Layer> parse_layers(const std::string& text, const std::string& what);
 
 struct Scene {
   uint64_t seed = 1;

@@ -85,7 +85,8 @@ Image scalp_picture(const scene::Scene& sc, const scalp::Scalp& s, accel::Device
   accel::RenderScene rs(device, &m, nullptr, {});
   scene::Scene view = sc;
   view.render.shadows = false;
-  return render::render({&view, &m, nullptr, &rs}, nullptr, false);
+  view.output.layers.clear();
+  return render::render({&view, &m, nullptr, &rs, nullptr, nullptr, {}}, nullptr, false);
 }
 
 namespace {
@@ -134,6 +135,31 @@ void need_volumes(const scene::Scene& sc, const scene::Model& model, const char*
                      "\"strands\" with fibre shadows, or \"raster\")");
 }
 
+/// Per hair: 1 + the index of its volume's group in the scalp, 0 for hair from a file.
+std::vector<uint32_t> hair_groups(const scene::Model& model) {
+  std::vector<uint32_t> out(model.strands.size(), 0);
+  const auto& vg = model.styled.volume_group;
+  for (size_t h = 0; h < out.size(); ++h) {
+    const uint32_t v = h < model.strands.volume.size() ? model.strands.volume[h] : UINT32_MAX;
+    if (v < vg.size()) out[h] = uint32_t(vg[v]) + 1;
+  }
+  return out;
+}
+
+/// The group_id layer's table, as JSON: {"1": "top_front_left", ...}.
+std::string group_table(const scene::Model& model) {
+  std::string t = "{";
+  for (size_t g = 0; g < model.scalp.groups.size(); ++g) {
+    t += (g ? ", \"" : "\"") + std::to_string(g + 1) + "\": \"";
+    for (char c : model.scalp.groups[g].name) {
+      if (c == '"' || c == '\\') t += '\\';
+      t += c;
+    }
+    t += "\"";
+  }
+  return t + "}";
+}
+
 void render_strands(const scene::Scene& sc, const scene::Model& model, accel::Device& device,
                     bool progress, Result& r, std::chrono::steady_clock::time_point t0) {
   const bool texel_shadows =
@@ -151,9 +177,12 @@ void render_strands(const scene::Scene& sc, const scene::Model& model, accel::De
                      curves.hairs() * (sizeof(float) + sizeof(Vec3)) + (stack ? stack->bytes() : 0);
   r.prepare_seconds = seconds_since(t0);
   render::RenderStats rs;
-  render::RenderInput in{&sc, &model.head, &curves, &scene};
+  render::RenderInput in{&sc, &model.head, &curves, &scene, nullptr, nullptr, {}};
   if (stack) in.texel_shadows = &stack->integrator, in.strands = &model.strands;
+  if (sc.output.has(scene::Layer::group_id)) in.hair_group = hair_groups(model);
   r.image = render::render(in, &rs, progress);
+  if (sc.output.has(scene::Layer::group_id))
+    r.image.attributes.push_back({"tressel/group_ids", group_table(model)});
   ray_stats(r, rs);
   r.stats.push_back({"curve segments", format("%zu (%zu in the BVH)", model.strands.segments(),
                                               curves.segment_first.size())});
@@ -254,6 +283,10 @@ Result render(const scene::Scene& scene_in, const scene::Model& model, accel::De
   r.mode = choice.mode;
   if (sc.render.mode == scene::RenderMode::automatic)
     r.stats.push_back({"auto mode", choice.reason});
+  if (!sc.output.layers.empty() && choice.mode != scene::RenderMode::strands)
+    r.warnings.push_back("output.layers: the " + scene::render_mode_names()[size_t(choice.mode)] +
+                         " renderer writes R G B A Z coverage only; the compositing layers "
+                         "come from the strand renderer (render.mode \"strands\")");
   switch (choice.mode) {
     case scene::RenderMode::texels:
       render_texels(sc, model, device, progress, r, t0);

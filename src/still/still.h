@@ -25,6 +25,8 @@ struct Result {
   size_t geometry_bytes = 0;
   /// Labelled figures for the stats block, in print order.
   std::vector<std::pair<std::string, std::string>> stats;
+  /// What the render could not do as asked (e.g. layers in a mode without them).
+  std::vector<std::string> warnings;
 };
 
 /// render.mode "auto" draws texels where the mean fibre diameter on screen is below

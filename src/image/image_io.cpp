@@ -109,9 +109,12 @@ Image read_image(const std::string& path) {
   Image img(spec.width, spec.height, spec.channelnames);
   img.x = spec.x - spec.full_x, img.y = spec.y - spec.full_y;
   img.full_width = spec.full_width, img.full_height = spec.full_height;
-  for (const auto& a : spec.extra_attribs)  // Tressel's own header attributes round-trip
-    if (a.name().string().rfind("tressel/", 0) == 0 && a.type() == OIIO::TypeDesc::STRING)
-      img.attributes.push_back({a.name().string(), a.get_string()});
+  for (const auto& a : spec.extra_attribs) {  // Tressel's and Cryptomatte's attributes
+    const std::string name = a.name().string();
+    if ((name.rfind("tressel/", 0) == 0 || name.rfind("cryptomatte/", 0) == 0) &&
+        a.type() == OIIO::TypeDesc::STRING)
+      img.attributes.push_back({name, a.get_string()});
+  }
   if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, img.data.data()))
     throw InputError(path + ": cannot read image: " + in->geterror());
   return img;

@@ -4,9 +4,11 @@
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 
 #include "core/progress.h"
 #include "core/rng.h"
@@ -61,6 +63,12 @@ std::vector<std::string> render_channels(const scene::Scene& sc) {
         break;
       case scene::Layer::group_id:
         ch.push_back(name);
+        break;
+      case scene::Layer::cryptomatte:
+        for (int k = 0; k < kCryptoRanks / 2; ++k)
+          for (const char* c : {"R", "G", "B", "A"})
+            ch.push_back(std::string(kCryptoLayer) + (k < 10 ? "0" : "") + std::to_string(k) + "." +
+                         c);
         break;
       default:
         for (const char* c : {"R", "G", "B"}) ch.push_back(name + "." + c);
@@ -214,7 +222,7 @@ namespace {
 /// Where each layer's channels start in a pixel, -1 for a layer not written.
 struct LayerSlots {
   int diffuse = -1, specular = -1, ambient = -1, background = -1, shadow = -1, tangent = -1,
-      group_id = -1;
+      group_id = -1, crypto = -1;
   bool any = false;
   explicit LayerSlots(const scene::Scene& sc) {
     int c = 6;
@@ -244,6 +252,9 @@ struct LayerSlots {
         case scene::Layer::group_id:
           slot = &group_id, width = 1;
           break;
+        case scene::Layer::cryptomatte:
+          slot = &crypto, width = 2 * kCryptoRanks;
+          break;
       }
       *slot = c;
       c += width;
@@ -256,6 +267,7 @@ struct LayerSums {
   Vec3 diffuse{0}, specular{0}, ambient{0}, background{0}, tangent{0};
   std::vector<float> visibility;
   std::vector<std::pair<uint32_t, int>> groups;  ///< (group id, samples), few per pixel
+  std::vector<std::pair<float, int>> crypto;     ///< (Cryptomatte id, samples)
   int hair_samples = 0;
 
   void reset(size_t lights) {
@@ -274,6 +286,11 @@ struct LayerSums {
     for (auto& g : groups)
       if (g.first == id) return void(++g.second);
     groups.push_back({id, 1});
+  }
+  void add_crypto(float id) {
+    for (auto& c : crypto)
+      if (c.first == id) return void(++c.second);
+    crypto.push_back({id, 1});
   }
   /// The group most samples hit; ties go to the lower id; 0 for none.
   uint32_t majority() const {
@@ -299,6 +316,23 @@ struct LayerSums {
     if (s.shadow >= 0)
       for (size_t k = 0; k < visibility.size(); ++k) p[s.shadow + int(k)] = visibility[k] / n;
     if (s.group_id >= 0) p[s.group_id] = float(majority());
+    if (s.crypto >= 0) {
+      // Ranks by coverage, most first; equal coverage in the ids' bit order (deterministic).
+      auto ranked = crypto;
+      auto bits = [](float f) {
+        uint32_t u;
+        std::memcpy(&u, &f, 4);
+        return u;
+      };
+      std::sort(ranked.begin(), ranked.end(), [&](const auto& a, const auto& b) {
+        return a.second != b.second ? a.second > b.second : bits(a.first) < bits(b.first);
+      });
+      for (int k = 0; k < kCryptoRanks; ++k) {
+        const bool has = size_t(k) < ranked.size();
+        p[s.crypto + 2 * k] = has ? ranked[size_t(k)].first : 0.0f;
+        p[s.crypto + 2 * k + 1] = has ? float(ranked[size_t(k)].second) / float(n) : 0.0f;
+      }
+    }
   }
 };
 
@@ -350,10 +384,13 @@ Image render(const RenderInput& in, RenderStats* stats, bool progress_enabled) {
               const uint32_t hair = in.curves->segment_hair[h->prim];
               layers.tangent += parts.tangent;
               ++layers.hair_samples;
-              layers.add_group(hair < in.hair_group.size() ? in.hair_group[hair] : 0);
+              const uint32_t g = hair < in.hair_group.size() ? in.hair_group[hair] : 0;
+              layers.add_group(g);
+              if (g > 0 && g < in.crypto_id.size()) layers.add_crypto(in.crypto_id[g]);
             }
           } else {
             sum += shader.shade_head(*h, cam.eye, dir);
+            if (slots.any && !in.crypto_id.empty()) layers.add_crypto(in.crypto_id[0]);
           }
           if (slots.any) layers.add(parts);
         }

@@ -52,11 +52,19 @@ struct RenderInput {
   /// For the group_id layer: per hair, its group's id (1 + the group's index in the
   /// scalp), 0 for none; empty: 0 everywhere.
   std::vector<uint32_t> hair_group = {};
+  /// For the cryptomatte layer: per group id, the Cryptomatte id (MurmurHash3 of the
+  /// group's name as a float); entry 0 is the head's.
+  std::vector<float> crypto_id = {};
 };
+
+/// The Cryptomatte layer's name (its channels are CryptoHair00.R .. CryptoHair02.A).
+constexpr const char* kCryptoLayer = "CryptoHair";
+constexpr int kCryptoRanks = 6;
 
 /// The channels render() writes: R G B A Z coverage, then the layers of
 /// scene.output.layers (diffuse.R/G/B, specular.R/G/B, ambient.R/G/B,
-/// background.R/G/B, shadow.light0 .. per light, tangent.X/Y/Z, group_id).
+/// background.R/G/B, shadow.light0 .. per light, tangent.X/Y/Z, group_id,
+/// CryptoHair00.R/G/B/A .. CryptoHair02.R/G/B/A).
 std::vector<std::string> render_channels(const scene::Scene& scene);
 
 /// Renders channels R G B A Z coverage, and the layers scene.output.layers asks
@@ -67,7 +75,9 @@ std::vector<std::string> render_channels(const scene::Scene& scene);
 /// radiance, which sum to R G B; shadow.lightK: the fraction of light K arriving
 /// (0 on skin facing away from it, 1 where a sample misses); tangent: the mean
 /// root-to-tip unit tangent over the samples that hit hair; group_id: the id of
-/// the group most of the pixel's hair samples hit (ties: the lower id), 0 for none.
+/// the group most of the pixel's hair samples hit (ties: the lower id), 0 for none;
+/// cryptomatte: the pixel's (id, coverage) pairs of hair groups and the head, most
+/// coverage first (Cryptomatte's ranks).
 /// Deterministic for any thread count.
 Image render(const RenderInput& in, RenderStats* stats, bool progress);
 

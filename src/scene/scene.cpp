@@ -181,7 +181,8 @@ const std::string& default_scene_json() {
     // "pixel_bounds": [x0, x1, y0, y1] renders only that region (a tile; docs/FARM.md)
   },
   // "layers": "all", or a list of "diffuse", "specular", "ambient", "background",
-  // "shadow", "tangent", "group_id", adds compositing layers to the EXR (strands mode)
+  // "shadow", "tangent", "group_id", "cryptomatte", adds compositing layers to the EXR
+  // (strands mode)
   "output": { "path": "tressel.exr", "preview": true }
 }
 )json";
@@ -689,8 +690,8 @@ void parse_into(Scene& s, const std::string& text, const std::string& name,
 }  // namespace
 
 const std::vector<std::string>& layer_names() {
-  static const std::vector<std::string> names{"diffuse", "specular", "ambient", "background",
-                                              "shadow",  "tangent",  "group_id"};
+  static const std::vector<std::string> names{"diffuse", "specular", "ambient",  "background",
+                                              "shadow",  "tangent",  "group_id", "cryptomatte"};
   return names;
 }
 

@@ -163,8 +163,9 @@ struct HairFile {
 /// Compositing layers the EXR may carry besides R G B A Z coverage (strands
 /// mode; the others write the beauty only): diffuse, specular, ambient and
 /// background radiance (they sum to R G B), each light's visibility, the hair
-/// tangent, and an integer id per hair group (the table in the EXR header).
-enum class Layer { diffuse, specular, ambient, background, shadow, tangent, group_id };
+/// tangent, an integer id per hair group (the table in the EXR header), and a
+/// Cryptomatte layer of the hair groups and the head (CryptoHair, six ranks).
+enum class Layer { diffuse, specular, ambient, background, shadow, tangent, group_id, cryptomatte };
 const std::vector<std::string>& layer_names();
 
 struct Output {

@@ -5,9 +5,11 @@
 #include <cmath>
 #include <cstdarg>
 #include <cstdio>
+#include <cstring>
 #include <memory>
 
 #include "core/error.h"
+#include "core/hash.h"
 #include "hair/texel.h"
 #include "raster/raster.h"
 #include "render/render.h"
@@ -135,6 +137,41 @@ void need_volumes(const scene::Scene& sc, const scene::Model& model, const char*
                      "\"strands\" with fibre shadows, or \"raster\")");
 }
 
+/// The head's name in the Cryptomatte manifest.
+constexpr const char* kHeadName = "head";
+
+std::string json_string(const std::string& text) {
+  std::string out = "\"";
+  for (char c : text) {
+    if (c == '"' || c == '\\') out += '\\';
+    out += c;
+  }
+  return out + "\"";
+}
+
+/// Cryptomatte's header attributes for the CryptoHair layer: its name, the hash
+/// and conversion it uses, and the manifest of names and their hashes (hex).
+void add_cryptomatte_metadata(const scene::Model& model, Image& img) {
+  char key[16];
+  std::snprintf(key, sizeof key, "%08x", murmur3_32(render::kCryptoLayer));
+  const std::string prefix = "cryptomatte/" + std::string(key, 7) + "/";
+  std::string manifest = "{";
+  std::vector<std::string> names{kHeadName};
+  for (const auto& g : model.scalp.groups) names.push_back(g.name);
+  for (size_t i = 0; i < names.size(); ++i) {
+    const float id = cryptomatte_id(names[i]);
+    uint32_t bits;
+    std::memcpy(&bits, &id, 4);
+    char hex[16];
+    std::snprintf(hex, sizeof hex, "%08x", bits);
+    manifest += (i ? ", " : "") + json_string(names[i]) + ": \"" + hex + "\"";
+  }
+  img.attributes.push_back({prefix + "name", render::kCryptoLayer});
+  img.attributes.push_back({prefix + "hash", "MurmurHash3_32"});
+  img.attributes.push_back({prefix + "conversion", "uint32_to_float32"});
+  img.attributes.push_back({prefix + "manifest", manifest + "}"});
+}
+
 /// Per hair: 1 + the index of its volume's group in the scalp, 0 for hair from a file.
 std::vector<uint32_t> hair_groups(const scene::Model& model) {
   std::vector<uint32_t> out(model.strands.size(), 0);
@@ -179,10 +216,16 @@ void render_strands(const scene::Scene& sc, const scene::Model& model, accel::De
   render::RenderStats rs;
   render::RenderInput in{&sc, &model.head, &curves, &scene, nullptr, nullptr, {}};
   if (stack) in.texel_shadows = &stack->integrator, in.strands = &model.strands;
-  if (sc.output.has(scene::Layer::group_id)) in.hair_group = hair_groups(model);
+  const bool crypto = sc.output.has(scene::Layer::cryptomatte);
+  if (sc.output.has(scene::Layer::group_id) || crypto) in.hair_group = hair_groups(model);
+  if (crypto) {
+    in.crypto_id.push_back(cryptomatte_id(kHeadName));
+    for (const auto& g : model.scalp.groups) in.crypto_id.push_back(cryptomatte_id(g.name));
+  }
   r.image = render::render(in, &rs, progress);
   if (sc.output.has(scene::Layer::group_id))
     r.image.attributes.push_back({"tressel/group_ids", group_table(model)});
+  if (crypto) add_cryptomatte_metadata(model, r.image);
   ray_stats(r, rs);
   r.stats.push_back({"curve segments", format("%zu (%zu in the BVH)", model.strands.segments(),
                                               curves.segment_first.size())});

@@ -5,9 +5,11 @@
 
 #include <cmath>
 #include <cstdio>
+#include <map>
 #include <set>
 
 #include "accel/accel.h"
+#include "core/hash.h"
 #include "image/image_io.h"
 #include "render/render.h"
 #include "scene/model.h"
@@ -74,6 +76,31 @@ void check_layers(const Image& img, const scene::Scene& sc, size_t groups) {
   EXPECT_GT(lit, n / 10);
   EXPECT_GT(hair_pixels, n / 40) << "pixels covered by hair in every sample";
   EXPECT_GE(ids.size(), 6u) << "several groups face the camera";
+  // Cryptomatte ranks: coverage most first, summing to the fraction of samples that
+  // hit hair or head (A) wherever the ranks hold every id of the pixel.
+  const int c0 = at("CryptoHair00.R"), A = at("A");
+  size_t checked = 0;
+  for (int y = 0; y < img.height; ++y)
+    for (int x = 0; x < img.width; ++x) {
+      const float* p = img.pixel(x, y);
+      float sum = 0;
+      for (int k = 0; k < 6; ++k) {
+        const float cov = p[c0 + 2 * k + 1];
+        if (k > 0) {
+          EXPECT_LE(cov, p[c0 + 2 * k - 1]);
+        }
+        if (cov == 0) {
+          EXPECT_EQ(p[c0 + 2 * k], 0.0f);
+        }
+        sum += cov;
+      }
+      EXPECT_LE(sum, p[A] + 1e-5f);
+      if (p[c0 + 11] == 0) {
+        EXPECT_NEAR(sum, p[A], 1e-5f);
+        ++checked;
+      }
+    }
+  EXPECT_GT(checked, n / 2);
 }
 
 }  // namespace
@@ -107,6 +134,30 @@ TEST(Layers, SumToTheBeautyAndHoldShadowTangentAndGroup) {
               std::string::npos)
         << table;
   EXPECT_GE(back.channel("shadow.light0"), 0);
+  // Cryptomatte's metadata: the layer's name, hash, conversion and a manifest of the
+  // head and every group, under cryptomatte/<first 7 hex digits of the name's hash>/.
+  char key[16];
+  std::snprintf(key, sizeof key, "%08x", murmur3_32("CryptoHair"));
+  const std::string prefix = "cryptomatte/" + std::string(key, 7) + "/";
+  std::map<std::string, std::string> meta(back.attributes.begin(), back.attributes.end());
+  EXPECT_EQ(meta[prefix + "name"], "CryptoHair");
+  EXPECT_EQ(meta[prefix + "hash"], "MurmurHash3_32");
+  EXPECT_EQ(meta[prefix + "conversion"], "uint32_to_float32");
+  EXPECT_NE(meta[prefix + "manifest"].find("\"head\": \""), std::string::npos);
+  for (const auto& g : m.scalp.groups)
+    EXPECT_NE(meta[prefix + "manifest"].find("\"" + g.name + "\": \""), std::string::npos);
+}
+
+TEST(Layers, CryptomatteIdsAreMurmurHash3OfTheName) {
+  // Published MurmurHash3_x86_32 values (seed 0).
+  EXPECT_EQ(murmur3_32(""), 0u);
+  EXPECT_EQ(murmur3_32("hello"), 0x248bfa47u);
+  EXPECT_EQ(murmur3_32("The quick brown fox jumps over the lazy dog"), 0x2e4ff723u);
+  // As floats: never a denormal, an infinity or a NaN.
+  for (const char* name : {"head", "top_front_left", "a", "bb", "ccc"}) {
+    const float id = cryptomatte_id(name);
+    EXPECT_TRUE(std::isnormal(id)) << name;
+  }
 }
 
 TEST(Layers, TexelShadowedStrandsWriteThemToo) {

@@ -39,4 +39,10 @@ void check_obj_text(const std::string& path, const std::string& text);
 /// kMaxCoordinate is an error too.
 TriMesh load_obj(const std::string& path, const MeshTransform& xf = {});
 
+/// Applies `xf` to the mesh's positions and recomputes its normals. A vertex
+/// moved beyond kMaxCoordinate throws InputError "path: vertex N (x y z) lies
+/// beyond the coordinate bound ... after `key`" (the scene key that gave `xf`).
+void place_mesh(TriMesh& mesh, const MeshTransform& xf, const std::string& path,
+                const std::string& key);
+
 }  // namespace tressel::head

@@ -27,8 +27,7 @@ std::string format_number(double x) {
 
 void check_obj_text(const std::string& path, const std::string& text) {
   auto fail = [&](long lineno, size_t col, const std::string& what) {
-    throw InputError(path + ":" + std::to_string(lineno) + ":" + std::to_string(col) + ": " +
-                     what);
+    throw InputError(path + ":" + std::to_string(lineno) + ":" + std::to_string(col) + ": " + what);
   };
   // A NUL byte makes the C parsers below and tinyobjloader stop early and
   // read a different line than the one in the file.
@@ -128,17 +127,9 @@ TriMesh load_obj(const std::string& path, const MeshTransform& xf) {
   }
   const auto& attrib = reader.GetAttrib();
   TriMesh mesh;
-  Mat3 rot = rotation_xyz_degrees(xf.rotation_deg);
-  for (size_t i = 0; i + 2 < attrib.vertices.size(); i += 3) {
-    Vec3 p(attrib.vertices[i], attrib.vertices[i + 1], attrib.vertices[i + 2]);
-    Vec3 q = xf.translation + rot * (p * xf.scale);
-    if (!within_coordinate_bound(q))
-      throw InputError(path + ": vertex " + std::to_string(i / 3 + 1) + " (" +
-                       format_number(p.x) + " " + format_number(p.y) + " " + format_number(p.z) +
-                       ") lies beyond the coordinate bound (|x| <= " +
-                       format_number(kMaxCoordinate) + ") after /head/transform");
-    mesh.positions.push_back(q);
-  }
+  for (size_t i = 0; i + 2 < attrib.vertices.size(); i += 3)
+    mesh.positions.push_back(
+        Vec3(attrib.vertices[i], attrib.vertices[i + 1], attrib.vertices[i + 2]));
   for (const auto& shape : reader.GetShapes()) {
     const auto& idx = shape.mesh.indices;
     for (size_t f = 0; f + 2 < idx.size(); f += 3) {
@@ -156,8 +147,24 @@ TriMesh load_obj(const std::string& path, const MeshTransform& xf) {
   }
   if (mesh.positions.empty()) throw InputError(path + ": OBJ file has no vertices");
   if (mesh.triangles.empty()) throw InputError(path + ": OBJ file has no faces");
-  mesh.compute_normals();
+  place_mesh(mesh, xf, path, "/head/transform");
   return mesh;
+}
+
+void place_mesh(TriMesh& mesh, const MeshTransform& xf, const std::string& path,
+                const std::string& key) {
+  const Mat3 rot = rotation_xyz_degrees(xf.rotation_deg);
+  for (size_t i = 0; i < mesh.positions.size(); ++i) {
+    const Vec3 p = mesh.positions[i];
+    const Vec3 q = xf.translation + rot * (p * xf.scale);
+    if (!within_coordinate_bound(q))
+      throw InputError(path + ": vertex " + std::to_string(i + 1) + " (" + format_number(p.x) +
+                       " " + format_number(p.y) + " " + format_number(p.z) +
+                       ") lies beyond the coordinate bound (|x| <= " +
+                       format_number(kMaxCoordinate) + ") after " + key);
+    mesh.positions[i] = q;
+  }
+  mesh.compute_normals();
 }
 
 }  // namespace tressel::head

@@ -170,8 +170,32 @@ struct Files {
   }
 };
 
-void print_warnings(const scalp::Scalp& s) {
-  for (const std::string& w : s.warnings) std::fprintf(stderr, "tressel: warning: %s\n", w.c_str());
+void print_warnings(const scene::Model& m) {
+  if (m.head_fit)
+    for (const std::string& w : m.head_fit->warnings)
+      std::fprintf(stderr, "tressel: warning: %s\n", w.c_str());
+  for (const std::string& w : m.scalp.warnings)
+    std::fprintf(stderr, "tressel: warning: %s\n", w.c_str());
+}
+
+/// What /head/fit found, and the head object that freezes it.
+void print_head_fit(const scene::Scene& sc, const scene::Model& m) {
+  if (!m.head_fit) return;
+  const head::HeadFit& f = *m.head_fit;
+  auto how = [](bool inferred) { return inferred ? "inferred" : "given"; };
+  const std::string units = f.units_inferred ? "inferred: " + f.units_name : "given";
+  std::printf("head fit        up %s (%s), forward %s (%s), %g mesh units per scene unit (%s)\n",
+              head::axis_names()[size_t(f.up)].c_str(), how(f.up_inferred),
+              head::axis_names()[size_t(f.forward)].c_str(), how(f.forward_inferred),
+              f.units_per_scene_unit, units.c_str());
+  const Vec3 c = f.cranium.sphere.center;
+  std::printf(
+      "  cranium       sphere radius %.4f at [%.4f, %.4f, %.4f]: %zu vertices above y = %.4f, "
+      "RMS residual %.1f%% of the radius\n",
+      f.cranium.sphere.radius, c.x, c.y, c.z, f.cranium.vertices, f.cranium.cut,
+      100 * f.cranium.residual);
+  std::printf("  to freeze it, replace /head with:\n    %s\n",
+              scene::frozen_head_json(sc, f.transform).c_str());
 }
 
 int cmd_render(const RenderOptions& o) {
@@ -224,7 +248,7 @@ int cmd_render(const RenderOptions& o) {
   accel::Device device(sc.render.threads);
   if (!o.quiet) std::fprintf(stderr, "modeling %s ...\n", sc.source.c_str());
   scene::Model model = scene::build_model(sc, device);
-  print_warnings(model.scalp);
+  print_warnings(model);
   still::Result r = still::render(sc, model, device, !o.quiet);
   for (const std::string& w : r.warnings) std::fprintf(stderr, "tressel: warning: %s\n", w.c_str());
   // The EXR and its preview are renamed together: all or nothing.
@@ -265,7 +289,7 @@ int cmd_info(const std::string& path, bool timing) {
   accel::Device device(sc.render.threads);
   scene::Model model = scene::build_model(sc, device);
   const scalp::Scalp& s = model.scalp;
-  print_warnings(s);
+  print_warnings(model);
   std::printf("scene           %s\n", sc.source.c_str());
   std::printf(
       "image           %d x %d, %d spp, mode %s%s\n", sc.render.width, sc.render.height,
@@ -274,6 +298,7 @@ int cmd_info(const std::string& path, bool timing) {
           ? (", " + std::to_string(sc.camera.orbit.frames) + " frames (camera.orbit)").c_str()
           : "");
   std::printf("head triangles  %zu\n", model.head.triangles.size());
+  print_head_fit(sc, model);
   std::printf("scalp quads     %zu (%s), %zu grow hair\n", s.sphere.quads.size(),
               s.sphere.n ? ("n = " + std::to_string(s.sphere.n)).c_str() : "from OBJ",
               s.hair_quads.size());
@@ -428,7 +453,7 @@ int cmd_scalp(const std::string& path, const std::string& obj_out, const std::st
   accel::Device device(sc.render.threads);
   scene::Model model = scene::build_model(sc, device, scene::Stage::scalp);
   const scalp::Scalp& s = model.scalp;
-  print_warnings(s);
+  print_warnings(model);
   if (!obj_out.empty()) {
     scalp::write_scalp_obj(obj_out, s, &outputs);
   }

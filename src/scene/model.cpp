@@ -33,6 +33,13 @@ void check_coordinate_bound(const std::string& path, const char* key,
   if (thickness.empty() && !(default_thickness <= kMaxCoordinate)) beyond("the default thickness");
 }
 
+std::vector<std::string> lines(const std::string& text) {
+  std::vector<std::string> out;
+  std::string line;
+  for (std::istringstream in(text); std::getline(in, line);) out.push_back(line);
+  return out;
+}
+
 }  // namespace
 
 std::string resolve_path(const Scene& scene, const std::string& path) {
@@ -44,10 +51,20 @@ Model build_model(const Scene& scene, accel::Device& device, Stage stage) {
   validate(scene);
   Model m;
   auto t0 = std::chrono::steady_clock::now();
-  if (scene.head.source == HeadSource::procedural)
+  if (scene.head.source == HeadSource::procedural) {
     m.head = head::make_procedural_head({scene.head.resolution});
-  else
+  } else if (scene.head.fit) {
+    const std::string path = resolve_path(scene, scene.head.path);
+    m.head = head::load_obj(path);
+    try {
+      m.head_fit = head::fit_head(m.head, *scene.head.fit, path);
+    } catch (const InputError& e) {
+      throw InputError(locate(scene, lines(e.what())));
+    }
+    head::place_mesh(m.head, m.head_fit->transform, path, "/head/fit");
+  } else {
     m.head = head::load_obj(resolve_path(scene, scene.head.path), scene.head.transform);
+  }
   m.head_seconds = since(t0);
   m.phases.push_back({"head", m.head_seconds});
 
@@ -83,10 +100,7 @@ Model build_model(const Scene& scene, accel::Device& device, Stage stage) {
     m.styled = style::build(m.scalp, query, scene.style, scene.seed);
   } catch (const InputError& e) {
     // The style reports key paths; point at them in the scene file.
-    std::vector<std::string> problems;
-    std::string text = e.what(), line;
-    for (std::istringstream in(text); std::getline(in, line);) problems.push_back(line);
-    throw InputError(locate(scene, problems));
+    throw InputError(locate(scene, lines(e.what())));
   }
   m.style_seconds = since(t0);
   for (const style::PhaseTime& p : m.styled.phases)

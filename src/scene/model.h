@@ -1,6 +1,8 @@
 // The modeling pipeline of a scene: head -> scalp -> style -> strands.
 #pragma once
 
+#include <optional>
+
 #include "accel/accel.h"
 #include "scene/scene.h"
 
@@ -9,6 +11,8 @@ namespace tressel::scene {
 /// Everything modeled from a scene, with the time each stage took (seconds).
 struct Model {
   TriMesh head;
+  /// What /head/fit found (the head's transform, its cranium sphere), when the scene has one.
+  std::optional<head::HeadFit> head_fit;
   scalp::Scalp scalp;
   style::Styled styled;
   hair::Strands strands;

@@ -1,6 +1,10 @@
 #include "scene/scene.h"
 
 #include <cctype>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -49,6 +53,10 @@ const std::string& default_scene_json() {
     { "type": "directional", "direction": [0.8, 0.2, 0.3], "color": [0.55, 0.65, 0.85], "intensity": 0.2, "shadows": false },
     { "type": "point", "position": [1.5, 3.0, -6.0], "color": [1.0, 0.9, 0.8], "intensity": 5.0, "shadows": false }
   ],
+  // "source": "obj" reads "path" (relative to this file), placed by "transform":
+  // { "scale", "rotation_deg", "translation" }, or found by "fit": "auto" or
+  // { "up": "+Z", "forward": "-Y", "units_per_scene_unit": 10 } (a mesh in centimetres
+  // with Z up, the face toward -Y); `tressel info` prints the transform the fit found
   "head": { "source": "procedural", "resolution": 128 },
   "scalp": {
     "subdivisions": 20,
@@ -246,6 +254,59 @@ void read_lights(ReadContext& ctx, const json* j, std::vector<Light>& lights) {
   }
 }
 
+/// An axis of head.fit: one of axis_names(), or "auto" (empty).
+void read_fit_axis(ReadContext& ctx, const json* v, const std::string& path,
+                   std::optional<head::Axis>& out) {
+  out.reset();
+  if (!v || (v->is_string() && v->get<std::string>() == "auto")) return;
+  const auto& names = head::axis_names();
+  if (v->is_string())
+    for (size_t i = 0; i < names.size(); ++i)
+      if (names[i] == v->get<std::string>()) {
+        out = head::Axis(i);
+        return;
+      }
+  std::string list;
+  for (const std::string& n : names) list += "\"" + n + "\", ";
+  ctx.problem(path, "must be one of " + list + "or \"auto\" (got " + v->dump() + ")");
+}
+
+/// head.fit: "auto", or { up, forward, units_per_scene_unit }, each a value or
+/// "auto" (as is a key left out).
+void read_head_fit(ReadContext& ctx, const json& j, std::optional<head::FitParams>& fit) {
+  head::FitParams p;
+  if (j.is_string() && j.get<std::string>() == "auto") {
+    fit = p;
+    return;
+  }
+  if (!j.is_object()) {
+    ctx.problem("/head/fit",
+                "must be \"auto\" or an object { \"up\", \"forward\", "
+                "\"units_per_scene_unit\" } (got " +
+                    j.dump() + ")");
+    return;
+  }
+  ObjectReader r(ctx, &j, "/head/fit");
+  read_fit_axis(ctx, r.take("up"), "/head/fit/up", p.up);
+  read_fit_axis(ctx, r.take("forward"), "/head/fit/forward", p.forward);
+  if (p.up && p.forward && int(*p.up) / 2 == int(*p.forward) / 2)
+    ctx.problem("/head/fit/forward", "must be perpendicular to /head/fit/up (got up \"" +
+                                         head::axis_names()[size_t(*p.up)] + "\", forward \"" +
+                                         head::axis_names()[size_t(*p.forward)] + "\")");
+  if (const json* v = r.take("units_per_scene_unit")) {
+    const bool automatic = v->is_string() && v->get<std::string>() == "auto";
+    const double x = v->is_number() ? v->get<double>() : 0.0;
+    if (!automatic && !(v->is_number() && std::isfinite(x) && x >= 1e-6 && x <= 1e6))
+      ctx.problem("/head/fit/units_per_scene_unit",
+                  "must be a number in [1e-06, 1e+06], the mesh units in one scene unit (10 cm: "
+                  "10 for centimetres, 100 for millimetres), or \"auto\" (got " +
+                      v->dump() + ")");
+    else if (!automatic)
+      p.units_per_scene_unit = float(x);
+  }
+  fit = p;
+}
+
 void read_head(ReadContext& ctx, const json* j, Head& h) {
   ObjectReader r(ctx, j, "/head");
   r.enumeration("source", h.source, head_source_names());
@@ -255,10 +316,19 @@ void read_head(ReadContext& ctx, const json* j, Head& h) {
     r.string("path", h.path);
     if (r.ok() && h.path.empty())
       ctx.problem("/head/path", "is required when /head/source is \"obj\"");
-    ObjectReader t(ctx, r.take("transform"), "/head/transform");
-    t.number("scale", h.transform.scale, 0.0f, 1e6f, true);
-    t.vec3("rotation_deg", h.transform.rotation_deg, -360.0f, 360.0f);
-    t.vec3("translation", h.transform.translation);
+    {
+      ObjectReader t(ctx, r.take("transform"), "/head/transform");
+      t.number("scale", h.transform.scale, 0.0f, 1e6f, true);
+      t.vec3("rotation_deg", h.transform.rotation_deg, -360.0f, 360.0f);
+      t.vec3("translation", h.transform.translation);
+    }
+    if (const json* f = r.take("fit")) read_head_fit(ctx, *f, h.fit);
+    const head::MeshTransform& xf = h.transform;
+    if (h.fit && (xf.scale != 1 || xf.rotation_deg != Vec3(0) || xf.translation != Vec3(0)))
+      ctx.problem("/head/fit",
+                  "cannot be combined with a /head/transform other than the identity: the fit "
+                  "finds the transform (remove /head/transform, or remove /head/fit to keep the "
+                  "transform)");
   }
 }
 
@@ -762,6 +832,32 @@ Scene parse_scene(const std::string& text, const std::string& name, const std::s
   s.source = name;
   s.base_dir = base_dir;
   return s;
+}
+
+namespace {
+/// The shortest decimal that reads back as the same float (without an
+/// exponent for the sizes a scene has).
+std::string shortest(float x) {
+  char buf[32];
+  const bool plain = std::fabs(x) >= 1e-4f && std::fabs(x) < 1e9f;
+  for (int digits = 1; digits <= 9; ++digits) {
+    std::snprintf(buf, sizeof buf, "%.*g", digits, double(x));
+    if (std::strtof(buf, nullptr) == x && !(plain && std::strchr(buf, 'e'))) break;
+  }
+  return buf;
+}
+
+std::string vec3_json(const Vec3& v) {
+  return "[" + shortest(v.x) + ", " + shortest(v.y) + ", " + shortest(v.z) + "]";
+}
+}  // namespace
+
+std::string frozen_head_json(const Scene& scene, const head::MeshTransform& xf) {
+  // -0 reads back as 0 and looks like a mistake.
+  Vec3 rot = xf.rotation_deg + Vec3(0.0f), tr = xf.translation + Vec3(0.0f);
+  return "\"head\": { \"source\": \"obj\", \"path\": " + json(scene.head.path).dump() +
+         ", \"transform\": { \"scale\": " + shortest(xf.scale) +
+         ", \"rotation_deg\": " + vec3_json(rot) + ", \"translation\": " + vec3_json(tr) + " } }";
 }
 
 Scene load_scene(const std::string& path) {

@@ -8,11 +8,13 @@
 #include <algorithm>
 #include <cstdint>
 #include <map>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "hair/hair.h"
+#include "head/fit.h"
 #include "head/head.h"
 #include "scalp/scalp.h"
 #include "style/style.h"
@@ -85,6 +87,8 @@ struct Head {
   int resolution = 128;           ///< procedural only
   std::string path;               ///< obj only; relative to the scene file
   head::MeshTransform transform;  ///< obj only
+  /// obj only: find the transform instead (head::fit_head); absent: use `transform`
+  std::optional<head::FitParams> fit;
 };
 
 /// Which renderer draws the hair: the ray tracer on strands (Embree curves), the
@@ -210,5 +214,9 @@ Scene parse_scene(const std::string& text, const std::string& name,
                   const std::string& base_dir = ".");
 /// Reads and parses a scene file.
 Scene load_scene(const std::string& path);
+
+/// The `"head": { ... }` object that places the scene's OBJ head by `xf`
+/// instead of its `fit` (what `tressel info` prints, to paste into the scene).
+std::string frozen_head_json(const Scene& scene, const head::MeshTransform& xf);
 
 }  // namespace tressel::scene

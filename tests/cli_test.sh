@@ -49,6 +49,15 @@ grep -q 'Mrays/s' "$work/stats" && grep -q 'BVH build' "$work/stats" && grep -q 
   "$tressel" render "$work/default.json" --width 40 --height 40 --spp 2 --threads 2 -q --no-preview -o "$work/t2.exr" &&
   cmp -s "$work/t1.exr" "$work/t2.exr"; check "the same scene gives byte-identical EXR files on 1 and 2 threads" $?
 "$tressel" info | grep -q 'curly volumes'; check "info prints counts" $?
+cat >"$work/fit.json" <<JSON
+{ "head": { "source": "obj", "path": "$src/data/heads/lee_perry_smith.obj", "fit": "auto" }, "hair": { "count": 200 } }
+JSON
+"$tressel" info "$work/fit.json" >"$work/fit.txt" 2>"$work/err"; rc=$?
+[ $rc -eq 0 ] && grep -q 'head fit        up +Y (inferred), forward +Z (inferred), 0.1 mesh units per scene unit (inferred: metres)' "$work/fit.txt"; check "info prints what head.fit found" $?
+echo "{ $(grep -A1 'to freeze it' "$work/fit.txt" | tail -1), \"hair\": { \"count\": 200 } }" >"$work/frozen.json"
+"$tressel" info "$work/frozen.json" >"$work/frozen.txt" 2>"$work/err"; rc=$?
+[ $rc -eq 0 ] && diff <(grep -v -e '^scene' -e '^head fit' -e '^  cranium' -e 'to freeze' -e '"head"' "$work/fit.txt") <(grep -v '^scene' "$work/frozen.txt") >/dev/null; check "the head object info prints freezes the fit" $?
+
 "$tressel" info | grep -qE 'top_front_left +10 x 10'; check "info prints rows x cols per group" $?
 
 # The scalp round trip a user makes through a modeling tool.

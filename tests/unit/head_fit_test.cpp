@@ -341,8 +341,8 @@ TEST(HeadFit, PlacementDoesNotDependOnTheFilesAxesUnitsOrOrigin) {
 
 // The procedural head, written in millimetres in each of the 24 orientations:
 // "auto" orients it and finds millimetres, and the fit places its cranium where
-// the scan's goes, 4.2 mm above and 2.7 mm in front of its own frame's
-// placement (its cranium is rounder than the scan's).
+// the scan's goes, 4.1 mm above and 2.7 mm in front of its own frame's
+// placement (its proportions are not the scan's).
 TEST(HeadFit, ProceduralHeadInAnyOrientationIsInferred) {
   const TriMesh native = head::make_procedural_head({64});
   const head::CraniumFit own = head::fit_cranium(native, Vec3(0, 1, 0));

@@ -360,6 +360,9 @@ Vec3 axis_rotation_degrees(const Mat3& rotation) {
 
 HeadFit fit_head(const TriMesh& mesh, const FitParams& params, const std::string& name) {
   HeadFit out;
+  double area = 0;
+  for (double a : vertex_areas(mesh)) area += a;
+  if (!(area > 0)) fail("", name, "no triangle of the mesh has any area: nothing to fit");
   if (params.up && params.forward && !perpendicular(*params.up, *params.forward))
     fail("/forward", name,
          "must be perpendicular to up (got up " + axis_name(*params.up) + ", forward " +
@@ -397,6 +400,13 @@ HeadFit fit_head(const TriMesh& mesh, const FitParams& params, const std::string
   if (params.units_per_scene_unit) {
     out.units_per_scene_unit = *params.units_per_scene_unit;
     const float r = r_mesh / out.units_per_scene_unit;
+    if (!(r >= kMinCraniumRadius / 10 && r <= kMaxCraniumRadius * 10))
+      fail("/units_per_scene_unit", name,
+           "the cranium sphere's radius would be " + fmt(10 * r) + " cm at " +
+               fmt(out.units_per_scene_unit, "%g") + " mesh units per scene unit (it is " +
+               fmt(r_mesh) +
+               " mesh units), and a head's is 5 to 12.5 cm: give the mesh units in 10 cm, or "
+               "\"auto\"");
     if (r < kMinCraniumRadius || r > kMaxCraniumRadius)
       out.warnings.push_back(name + ": the cranium sphere's radius is " + fmt(10 * r) + " cm at " +
                              fmt(out.units_per_scene_unit, "%g") +

@@ -93,7 +93,9 @@ struct HeadFit {
 /// kCraniumHeight r, -kCraniumBehind r). What `params` leaves empty is
 /// inferred: up as the axis whose cap is most nearly a sphere meeting the
 /// mesh's top, forward from the front-back asymmetry (the face's skew and the
-/// nose's reach), units from the cranium radius. Throws InputError, each line
+/// nose's reach), units from the cranium radius. Given units that make the
+/// cranium's radius more than 10 times too small or large (under 5 mm, over
+/// 1.25 m) are an error; outside 5-12.5 cm, a warning. Throws InputError, each line
 /// "head fit: /head/fit[/key]: reason" (`name` is the mesh's file), when the
 /// mesh cannot be fitted or a value cannot be inferred.
 HeadFit fit_head(const TriMesh& mesh, const FitParams& params, const std::string& name);

@@ -512,6 +512,7 @@ Image render(const RasterInput& in, RasterStats* stats_out, bool progress_enable
   auto t1 = Clock::now();
   const Vec3 eye = sc.camera.position;
   const float pixel_angle = 2.0f * std::tan(radians(sc.camera.fov_y) * 0.5f) / float(H);
+  check_cancel(in.cancel);
   Geometry geo = build_geometry(in, eye, pixel_angle, &stats);
   const Bounds3& box = geo.box;
   stats.triangles = geo.hair_indices.size() / 3 + geo.head.size() / 3;
@@ -544,6 +545,7 @@ Image render(const RasterInput& in, RasterStats* stats_out, bool progress_enable
   Progress progress("rasterizing", P, progress_enabled);
   auto t2 = Clock::now();
   for (int pass = 0; pass < P; ++pass) {
+    check_cancel(in.cancel);
     float jx = 0, jy = 0;
     if (P > 1) {
       jx = sc.render.filter_radius * tent((pass % grid + rng.uniform()) / grid);

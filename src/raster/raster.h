@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "core/cancel.h"
 #include "core/image.h"
 #include "core/mesh.h"
 #include "hair/hair.h"
@@ -33,6 +34,9 @@ struct RasterInput {
   const scene::Scene* scene;
   const TriMesh* head;
   const hair::Strands* strands;
+  /// Optional: set from another thread to abandon the render (between passes; it
+  /// throws Cancelled).
+  const CancelFlag* cancel = nullptr;
 };
 
 /// A square prism along a strand (exposed for tests): rings of 4 corners at

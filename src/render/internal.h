@@ -9,9 +9,11 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <utility>
 #include <vector>
 
 #include "accel/accel.h"
+#include "core/cancel.h"
 #include "core/mesh.h"
 #include "core/progress.h"
 #include "core/rng.h"
@@ -51,10 +53,12 @@ struct PixelSampler {
 };
 
 /// The 16 x 16 tiles of `region` (pixel bounds of the frame), over TBB; f(x0, y0,
-/// x1, y1) gets each tile's frame pixels [x0, x1) x [y0, y1).
+/// x1, y1) gets each tile's frame pixels [x0, x1) x [y0, y1). With `cancel` given
+/// and set, the tiles not yet begun are skipped and Cancelled is thrown once the
+/// running ones finish.
 template <class F>
 inline void for_each_tile(const scene::PixelBounds& region, int threads, Progress* progress,
-                          F&& f) {
+                          const CancelFlag* cancel, F&& f) {
   const int T = 16;
   const int tx = (region.width() + T - 1) / T, ty = (region.height() + T - 1) / T;
   tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
@@ -63,6 +67,7 @@ inline void for_each_tile(const scene::PixelBounds& region, int threads, Progres
         tbb::blocked_range<int>(0, tx * ty, 1),
         [&](const tbb::blocked_range<int>& r) {
           for (int t = r.begin(); t != r.end(); ++t) {
+            if (is_cancelled(cancel)) return;
             int x0 = region.x0 + (t % tx) * T, y0 = region.y0 + (t / tx) * T;
             f(x0, y0, std::min(x0 + T, region.x1), std::min(y0 + T, region.y1));
             if (progress) progress->advance();
@@ -70,6 +75,13 @@ inline void for_each_tile(const scene::PixelBounds& region, int threads, Progres
         },
         tbb::simple_partitioner());
   });
+  check_cancel(cancel);
+}
+
+template <class F>
+inline void for_each_tile(const scene::PixelBounds& region, int threads, Progress* progress,
+                          F&& f) {
+  for_each_tile(region, threads, progress, nullptr, std::forward<F>(f));
 }
 
 /// The number of tiles for_each_tile visits in `region`.

@@ -349,7 +349,8 @@ Image render(const RenderInput& in, RenderStats* stats, bool progress_enabled) {
   std::atomic<uint64_t> camera_rays{0}, shadow_rays{0};
   Progress progress("rendering", detail::tile_count(region), progress_enabled);
   auto t0 = std::chrono::steady_clock::now();
-  for_each_tile(region, sc.render.threads, &progress, [&](int x0, int y0, int x1, int y1) {
+  const int threads = sc.render.threads;
+  for_each_tile(region, threads, &progress, in.cancel, [&](int x0, int y0, int x1, int y1) {
     Shader shader{in, sc};
     Parts parts;
     LayerSums layers;

@@ -5,6 +5,7 @@
 #include <cstdint>
 
 #include "accel/accel.h"
+#include "core/cancel.h"
 #include "core/image.h"
 #include "hair/hair.h"
 #include "scene/scene.h"
@@ -55,6 +56,9 @@ struct RenderInput {
   /// For the cryptomatte layer: per group id, the Cryptomatte id (MurmurHash3 of the
   /// group's name as a float); entry 0 is the head's.
   std::vector<float> crypto_id = {};
+  /// Optional: set from another thread to abandon the render (between tiles; it
+  /// throws Cancelled).
+  const CancelFlag* cancel = nullptr;
 };
 
 /// The Cryptomatte layer's name (its channels are CryptoHair00.R .. CryptoHair02.A).

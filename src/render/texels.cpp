@@ -361,6 +361,7 @@ void TexelIntegrator::build_cache(bool progress_enabled) {
   tbb::task_arena arena(sc.render.threads > 0 ? sc.render.threads : tbb::task_arena::automatic);
   arena.execute([&] {
     tbb::parallel_for(size_t(0), (nvol + 63) / 64, [&](size_t chunk) {
+      if (is_cancelled(in_.cancel)) return;
       Scratch scratch;
       for (size_t v = chunk * 64; v < std::min(nvol, (chunk + 1) * 64); ++v)
         for (uint32_t j = volume_first_[v]; j < volume_first_[v + 1]; ++j) {
@@ -406,6 +407,7 @@ void TexelIntegrator::build_cache(bool progress_enabled) {
     });
   });
   progress.finish();
+  check_cancel(in_.cancel);
   if (in_.skin_cache) build_skin_cache();
   cache_seconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
@@ -706,7 +708,9 @@ Image TexelIntegrator::render(RenderStats* stats, bool progress_enabled) const {
   std::atomic<uint64_t> camera_rays{0}, shadow_rays{0};
   Progress progress("rendering texels", detail::tile_count(region), progress_enabled);
   auto t0 = std::chrono::steady_clock::now();
-  detail::for_each_tile(region, sc.render.threads, &progress, [&](int x0, int y0, int x1, int y1) {
+  const int threads = sc.render.threads;
+  const CancelFlag* cancel = in_.cancel;
+  detail::for_each_tile(region, threads, &progress, cancel, [&](int x0, int y0, int x1, int y1) {
     Scratch scratch;
     std::vector<Vec2> samples(N);
     uint64_t rays = 0, shadows = 0;

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "accel/accel.h"
+#include "core/cancel.h"
 #include "core/image.h"
 #include "hair/texel.h"
 #include "render/render.h"
@@ -34,6 +35,9 @@ struct TexelInput {
   /// texel-shadowed strands read (the texel renderer reads only the depth through all):
   /// without it a cache ray stops once the depth through all texels is opaque.
   bool others_depth = true;
+  /// Optional: set from another thread to abandon the light cache or the render
+  /// (between chunks and tiles; it throws Cancelled).
+  const CancelFlag* cancel = nullptr;
 };
 
 /// The cone around a pixel's centre ray that holds all its camera samples (radians per

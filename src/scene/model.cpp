@@ -47,8 +47,10 @@ std::string resolve_path(const Scene& scene, const std::string& path) {
   return scene.base_dir + "/" + path;
 }
 
-Model build_model(const Scene& scene, accel::Device& device, Stage stage) {
+Model build_model(const Scene& scene, accel::Device& device, Stage stage,
+                  const CancelFlag* cancel) {
   validate(scene);
+  check_cancel(cancel);
   Model m;
   auto t0 = std::chrono::steady_clock::now();
   if (scene.head.source == HeadSource::procedural) {
@@ -67,6 +69,7 @@ Model build_model(const Scene& scene, accel::Device& device, Stage stage) {
   }
   m.head_seconds = since(t0);
   m.phases.push_back({"head", m.head_seconds});
+  check_cancel(cancel);
 
   if (!scene.hair_file.path.empty() && stage == Stage::hair) {
     // Hair made elsewhere: no scalp and no style, the file's strands as they are.
@@ -91,6 +94,7 @@ Model build_model(const Scene& scene, accel::Device& device, Stage stage) {
   m.scalp_seconds = since(t0);
   m.phases.push_back({"scalp", m.scalp_seconds});
   if (stage == Stage::scalp) return m;
+  check_cancel(cancel);
   std::vector<std::string> names;
   for (const scalp::GroupArray& g : m.scalp.groups) names.push_back(g.name);
   validate_style_names(scene, names);
@@ -105,6 +109,7 @@ Model build_model(const Scene& scene, accel::Device& device, Stage stage) {
   m.style_seconds = since(t0);
   for (const style::PhaseTime& p : m.styled.phases)
     m.phases.push_back({"style: " + p.name, p.seconds});
+  check_cancel(cancel);
 
   t0 = std::chrono::steady_clock::now();
   m.strands = hair::make_strands(m.styled, scene.hair, scene.seed, scene.style.perturb.tip);

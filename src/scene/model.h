@@ -4,6 +4,7 @@
 #include <optional>
 
 #include "accel/accel.h"
+#include "core/cancel.h"
 #include "scene/scene.h"
 
 namespace tressel::scene {
@@ -28,7 +29,9 @@ struct Model {
 enum class Stage { scalp, hair };
 
 /// Loads or builds the head, projects the scalp, styles it and samples the hair.
-Model build_model(const Scene& scene, accel::Device& device, Stage stage = Stage::hair);
+/// With `cancel` given, checks it between the stages and throws Cancelled once it is set.
+Model build_model(const Scene& scene, accel::Device& device, Stage stage = Stage::hair,
+                  const CancelFlag* cancel = nullptr);
 
 /// Resolves a path from the scene file against the scene's directory.
 std::string resolve_path(const Scene& scene, const std::string& path);

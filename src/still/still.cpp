@@ -102,7 +102,7 @@ struct TexelStack {
   std::unique_ptr<accel::TexelScene> camera;  ///< for the texel renderer's camera rays
   render::TexelIntegrator integrator;
   TexelStack(const scene::Scene& sc, const scene::Model& model, accel::Device& device,
-             bool progress, bool camera_rays)
+             bool progress, bool camera_rays, const CancelFlag* cancel)
       : texels(
             hair::make_texel_set(model.styled, model.strands, sc.hair,
                                  {sc.render.texel.tolerance, sc.render.texel.density_resolution})),
@@ -112,9 +112,9 @@ struct TexelStack {
                    ? std::make_unique<accel::TexelScene>(device, texels.bounds, &texels.hulls,
                                                          render::camera_margin(sc, texels))
                    : nullptr),
-        integrator(
-            {&sc, &model.head, &texels, &head, &scene, camera.get(), camera_rays, !camera_rays},
-            progress) {}
+        integrator({&sc, &model.head, &texels, &head, &scene, camera.get(), camera_rays,
+                    !camera_rays, cancel},
+                   progress) {}
 
   size_t bytes() const { return texels.bytes() + integrator.bytes(); }
 
@@ -198,16 +198,20 @@ std::string group_table(const scene::Model& model) {
 }
 
 void render_strands(const scene::Scene& sc, const scene::Model& model, accel::Device& device,
-                    bool progress, Result& r, std::chrono::steady_clock::time_point t0) {
+                    bool progress, const CancelFlag* cancel, Result& r,
+                    std::chrono::steady_clock::time_point t0) {
   const bool texel_shadows =
       sc.render.shadows && sc.render.shadow_method == scene::ShadowMethod::texels;
   if (texel_shadows) need_volumes(sc, model, "/render/shadows: \"texels\"");
   const int64_t embree_before = device.memory_bytes();
   accel::CurveSet curves =
       render::make_curve_set(model.strands, sc.material.hair.opacity, sc.render.curve_splits);
+  check_cancel(cancel);
   accel::RenderScene scene(device, &model.head, &curves, {});
+  check_cancel(cancel);
   std::unique_ptr<TexelStack> stack;
-  if (texel_shadows) stack = std::make_unique<TexelStack>(sc, model, device, progress, false);
+  if (texel_shadows)
+    stack = std::make_unique<TexelStack>(sc, model, device, progress, false, cancel);
   r.geometry_bytes = size_t(std::max<int64_t>(0, device.memory_bytes() - embree_before)) +
                      curves.control.size() * sizeof(Vec4) +
                      curves.segment_first.size() * 2 * sizeof(uint32_t) +
@@ -215,6 +219,7 @@ void render_strands(const scene::Scene& sc, const scene::Model& model, accel::De
   r.prepare_seconds = seconds_since(t0);
   render::RenderStats rs;
   render::RenderInput in{&sc, &model.head, &curves, &scene, nullptr, nullptr, {}};
+  in.cancel = cancel;
   if (stack) in.texel_shadows = &stack->integrator, in.strands = &model.strands;
   const bool crypto = sc.output.has(scene::Layer::cryptomatte);
   if (sc.output.has(scene::Layer::group_id) || crypto) in.hair_group = hair_groups(model);
@@ -237,10 +242,11 @@ void render_strands(const scene::Scene& sc, const scene::Model& model, accel::De
 }
 
 void render_texels(const scene::Scene& sc, const scene::Model& model, accel::Device& device,
-                   bool progress, Result& r, std::chrono::steady_clock::time_point t0) {
+                   bool progress, const CancelFlag* cancel, Result& r,
+                   std::chrono::steady_clock::time_point t0) {
   need_volumes(sc, model, "/render/mode: \"texels\"");
   const int64_t embree_before = device.memory_bytes();
-  TexelStack stack(sc, model, device, progress, true);
+  TexelStack stack(sc, model, device, progress, true, cancel);
   r.geometry_bytes =
       size_t(std::max<int64_t>(0, device.memory_bytes() - embree_before)) + stack.bytes();
   r.prepare_seconds = seconds_since(t0);
@@ -254,9 +260,10 @@ void render_texels(const scene::Scene& sc, const scene::Model& model, accel::Dev
   r.stats.push_back({"march", format("%g steps per texel width", sc.render.texel.steps)});
 }
 
-void render_raster(const scene::Scene& sc, const scene::Model& model, bool progress, Result& r) {
+void render_raster(const scene::Scene& sc, const scene::Model& model, bool progress,
+                   const CancelFlag* cancel, Result& r) {
   raster::RasterStats s;
-  r.image = raster::render({&sc, &model.head, &model.strands}, &s, progress);
+  r.image = raster::render({&sc, &model.head, &model.strands, cancel}, &s, progress);
   r.render_seconds = s.draw_seconds;
   r.prepare_seconds = s.context_seconds + s.tessellate_seconds;
   r.stats.push_back({"OpenGL", s.renderer + ", " + s.version});
@@ -317,7 +324,7 @@ scene::Scene frame_view(const scene::Scene& sc) {
 }
 
 Result render(const scene::Scene& scene_in, const scene::Model& model, accel::Device& device,
-              bool progress) {
+              bool progress, const CancelFlag* cancel) {
   // The frame's camera and sample seed (the model was built with the scene's own seed).
   const scene::Scene sc = scene_in.render.frame == 0 ? scene_in : frame_view(scene_in);
   Result r;
@@ -332,13 +339,13 @@ Result render(const scene::Scene& scene_in, const scene::Model& model, accel::De
                          "come from the strand renderer (render.mode \"strands\")");
   switch (choice.mode) {
     case scene::RenderMode::texels:
-      render_texels(sc, model, device, progress, r, t0);
+      render_texels(sc, model, device, progress, cancel, r, t0);
       break;
     case scene::RenderMode::raster:
-      render_raster(sc, model, progress, r);
+      render_raster(sc, model, progress, cancel, r);
       break;
     default:
-      render_strands(sc, model, device, progress, r, t0);
+      render_strands(sc, model, device, progress, cancel, r, t0);
       break;
   }
   r.stats.push_back({"render", format("%.3f s", r.render_seconds)});

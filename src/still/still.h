@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "accel/accel.h"
+#include "core/cancel.h"
 #include "core/image.h"
 #include "scene/model.h"
 
@@ -54,8 +55,10 @@ scene::Scene frame_view(const scene::Scene& scene);
 /// Renders `model` (built from `scene`) with the renderer `scene.render.mode` names,
 /// frame scene.render.frame (frame_view), the pixels of scene.render.pixel_bounds.
 /// Throws InputError where the mode cannot draw this scene (texels need curly volumes).
+/// With `cancel` given, the renderer checks it between units of work (tiles, light
+/// cache chunks, raster passes) and throws Cancelled once it is set.
 Result render(const scene::Scene& scene, const scene::Model& model, accel::Device& device,
-              bool progress);
+              bool progress, const CancelFlag* cancel = nullptr);
 
 /// A picture of the scalp's grouping from the scene's camera (no shadows): each
 /// group's quads in its colour with a checkerboard showing its array, NoHair

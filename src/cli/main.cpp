@@ -10,10 +10,14 @@
 #include <cstring>
 #include <filesystem>
 #include <iostream>
+#include <memory>
+#include <thread>
 
 #include "accel/accel.h"
 #include "core/atomic_file.h"
+#include "core/cancel.h"
 #include "core/error.h"
+#include "core/file_watch.h"
 #include "hair/export.h"
 #include "hair/texel.h"
 #include "image/image_io.h"
@@ -36,6 +40,8 @@ struct RenderOptions {
   std::string pixel_bounds;  ///< "x0,x1,y0,y1", or empty: the whole frame
   std::string layers;        ///< "all", a list, or empty: the scene's output.layers
   int frame = -1;            ///< -1: not given
+  bool watch = false;        ///< --watch: re-render at preview settings on every change
+  int watch_count = 0;       ///< --watch-count: stop after this many pictures (0: never)
 };
 
 /// "x0,x1,y0,y1" (pbrt-v4's --pixelbounds: half-open ranges) as bounds.
@@ -198,8 +204,8 @@ void print_head_fit(const scene::Scene& sc, const scene::Model& m) {
               scene::frozen_head_json(sc, f.transform).c_str());
 }
 
-int cmd_render(const RenderOptions& o) {
-  scene::Scene sc = load(o.scene_path);
+/// The command line's settings over the scene's.
+void apply_render_options(scene::Scene& sc, const RenderOptions& o) {
   if (o.spp) sc.render.spp = o.spp;
   if (o.width) sc.render.width = o.width;
   if (o.height) sc.render.height = o.height;
@@ -231,15 +237,25 @@ int cmd_render(const RenderOptions& o) {
   if (!o.output.empty()) sc.output.path = o.output;
   sc.output.path = frame_path(sc.output.path, o.frame);
   if (o.no_preview) sc.output.preview = false;
+}
+
+/// The render's outputs (the EXR and its preview), checked before any work.
+void check_render_outputs(const std::string& scene_path, const scene::Scene& sc) {
   check_output_path(sc.output.path);
   Files files;
-  files.scene_inputs(o.scene_path, sc);
+  files.scene_inputs(scene_path, sc);
   files.outputs.push_back(sc.output.path);
   if (sc.output.preview) {
     check_writable(image::preview_path(sc.output.path));
     files.outputs.push_back(image::preview_path(sc.output.path));
   }
   files.check();
+}
+
+int cmd_render(const RenderOptions& o) {
+  scene::Scene sc = load(o.scene_path);
+  apply_render_options(sc, o);
+  check_render_outputs(o.scene_path, sc);
 
   if (sc.render.mode == scene::RenderMode::raster && sc.render.shadows && !o.quiet)
     std::fprintf(stderr,
@@ -282,6 +298,214 @@ int cmd_render(const RenderOptions& o) {
       std::printf("  %-15s %s\n", label.c_str(), value.c_str());
   }
   return 0;
+}
+
+// ---------------------------------------------------------------------------
+// tressel render --watch: a live styling loop. The main thread watches the
+// scene file and every file it names; each change starts a render on a worker
+// thread (a WatchRender), and a newer change abandons the one in flight through
+// its CancelFlag. Only the main thread prints; it reads a render's results
+// after joining its thread.
+
+/// --watch's preview settings: at most kPreviewSpp samples per pixel unless
+/// --spp is given, and at most kPreviewSize pixels on the long side (the aspect
+/// kept) unless --width or --height is given or only a region of the frame is
+/// rendered (its pixel bounds are the frame's).
+constexpr int kPreviewSpp = 4, kPreviewSize = 512;
+/// One save is one change: the files must stay unchanged this long (at most
+/// kSettleMaxMs) before a render starts.
+constexpr int kSettleMs = 75, kSettleMaxMs = 2000;
+
+void apply_preview_settings(scene::RenderSettings& r, const RenderOptions& o) {
+  if (!o.spp) r.spp = std::min(r.spp, kPreviewSpp);
+  const int long_side = std::max(r.width, r.height);
+  if (!o.width && !o.height && r.pixel_bounds.whole() && long_side > kPreviewSize) {
+    const double s = double(kPreviewSize) / double(long_side);
+    r.width = std::max(1, int(std::lround(r.width * s)));
+    r.height = std::max(1, int(std::lround(r.height * s)));
+  }
+}
+
+/// Writes the EXR and (if the scene asks for it) its PNG preview, renamed
+/// together: all or nothing. Returns what it wrote, for the message.
+std::string write_render_outputs(const scene::Scene& sc, const Image& image) {
+  AtomicOutputs outputs;
+  image::write_exr(sc.output.path, image, &outputs);
+  std::string png;
+  if (sc.output.preview) {
+    png = image::preview_path(sc.output.path);
+    image::write_png_preview(png, image, sc.render.exposure, &outputs);
+  }
+  outputs.commit();
+  return png.empty() ? sc.output.path : sc.output.path + " and " + png;
+}
+
+/// One render of the watch loop on its own thread: model, render, write. A
+/// cancelled or failed render writes nothing. The results are the thread's
+/// until join().
+class WatchRender {
+ public:
+  enum class Outcome { rendered, cancelled, failed };
+
+  explicit WatchRender(scene::Scene sc) : scene_(std::move(sc)), thread_([this] { run(); }) {}
+  ~WatchRender() {
+    cancel();
+    join();
+  }
+  WatchRender(const WatchRender&) = delete;
+  WatchRender& operator=(const WatchRender&) = delete;
+
+  /// Abandons the render at its next check (between modeling stages, tiles, passes).
+  void cancel() { cancel_.store(true); }
+  bool done() const { return done_.load(std::memory_order_acquire); }
+  void join() {
+    if (thread_.joinable()) thread_.join();
+  }
+
+  // After join():
+  Outcome outcome() const { return outcome_; }
+  const scene::Scene& scene() const { return scene_; }
+  const std::string& message() const { return message_; }  ///< what was written, or the error
+  const std::vector<std::string>& warnings() const { return warnings_; }
+  double seconds() const { return seconds_; }
+  scene::RenderMode mode() const { return mode_; }
+
+ private:
+  void run() {
+    const auto t0 = std::chrono::steady_clock::now();
+    try {
+      accel::Device device(scene_.render.threads);
+      scene::Model model = scene::build_model(scene_, device, scene::Stage::hair, &cancel_);
+      warnings_ = model.scalp.warnings;
+      still::Result r = still::render(scene_, model, device, false, &cancel_);
+      warnings_.insert(warnings_.end(), r.warnings.begin(), r.warnings.end());
+      check_cancel(&cancel_);  // finished, but a newer change is waiting: write nothing
+      mode_ = r.mode;
+      message_ = write_render_outputs(scene_, r.image);
+      outcome_ = Outcome::rendered;
+    } catch (const Cancelled&) {
+      outcome_ = Outcome::cancelled;
+    } catch (const std::exception& e) {
+      outcome_ = Outcome::failed;
+      message_ = e.what();
+    } catch (...) {
+      outcome_ = Outcome::failed;
+      message_ = "unknown error";
+    }
+    seconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    done_.store(true, std::memory_order_release);
+  }
+
+  scene::Scene scene_;
+  CancelFlag cancel_{false};
+  std::atomic<bool> done_{false};
+  Outcome outcome_ = Outcome::failed;
+  std::string message_;
+  std::vector<std::string> warnings_;
+  double seconds_ = 0;
+  scene::RenderMode mode_ = scene::RenderMode::strands;
+  std::thread thread_;  ///< last: starts once every member above exists
+};
+
+/// The line after a failed render: the last good picture stays.
+void print_not_rendered(const std::string& last) {
+  if (last.empty())
+    std::printf("watch: not rendered; waiting for a change\n");
+  else
+    std::printf("watch: not rendered; %s unchanged; waiting for a change\n", last.c_str());
+}
+
+/// Reads the scene, watches what it names, and starts its render; on a bad
+/// scene prints its error and returns null (the watched files stay as they
+/// were, with the scene file).
+std::unique_ptr<WatchRender> start_watch_render(const RenderOptions& o, FileWatcher& watcher,
+                                                const std::string& last, std::string* announced) {
+  try {
+    scene::Scene sc = load(o.scene_path);
+    // Watched before the render reads any of them, so no change goes unseen.
+    Files files;
+    files.scene_inputs(o.scene_path, sc);
+    std::vector<std::string> paths;
+    for (const auto& [path, what] : files.inputs) paths.push_back(path);
+    watcher.watch(paths);
+    std::string list;
+    for (const std::string& p : paths) list += (list.empty() ? "" : ", ") + p;
+    if (list != *announced)
+      std::printf("watch: watching %s%s\n", list.c_str(),
+                  watcher.notified() ? "" : " (polling: no inotify)");
+    *announced = list;
+    apply_render_options(sc, o);
+    apply_preview_settings(sc.render, o);
+    check_render_outputs(o.scene_path, sc);
+    return std::make_unique<WatchRender>(std::move(sc));
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "tressel: error: %s\n", e.what());
+    print_not_rendered(last);
+    return nullptr;
+  }
+}
+
+/// Prints how a render ended; returns true if it wrote its picture.
+bool report(const WatchRender& job, std::string* last) {
+  for (const std::string& w : job.warnings())
+    std::fprintf(stderr, "tressel: warning: %s\n", w.c_str());
+  switch (job.outcome()) {
+    case WatchRender::Outcome::rendered: {
+      const scene::RenderSettings& r = job.scene().render;
+      const scene::PixelBounds& b = r.pixel_bounds;
+      char tile[96] = "";
+      if (!b.whole())
+        std::snprintf(tile, sizeof tile, "pixels [%d, %d) x [%d, %d) of ", b.x0, b.x1, b.y0, b.y1);
+      std::printf("watch: rendered %s in %.2f s (%s%d x %d, %d spp, %s)\n", job.message().c_str(),
+                  job.seconds(), tile, r.width, r.height, r.spp,
+                  scene::render_mode_names()[size_t(job.mode())].c_str());
+      *last = job.message();
+      return true;
+    }
+    case WatchRender::Outcome::cancelled:
+      std::printf("watch: abandoned the render in flight (a newer change)\n");
+      return false;
+    default:
+      std::fprintf(stderr, "tressel: error: %s\n", job.message().c_str());
+      print_not_rendered(*last);
+      return false;
+  }
+}
+
+/// `tressel render --watch SCENE`: renders now and after every change to the
+/// scene or the files it names, until SIGINT/SIGTERM (exit 130/143) or
+/// --watch-count pictures (exit 0).
+int cmd_watch(const RenderOptions& o) {
+  if (o.scene_path.empty())
+    throw InputError(
+        "render --watch: give the scene file to watch (the built-in default "
+        "scene never changes)");
+  if (!o.output.empty()) check_output_path(o.output);
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);  // each line as it happens, into a pipe too
+  FileWatcher watcher;
+  watcher.watch({o.scene_path});
+  std::unique_ptr<WatchRender> job;
+  std::string last;       // what the last good render wrote
+  std::string announced;  // the files last said to be watched
+  int pictures = 0;
+  bool due = true;  // the first render, at once
+  while (true) {
+    if (due) {
+      due = false;
+      job = start_watch_render(o, watcher, last, &announced);
+    }
+    if (watcher.wait(job ? 20 : 1000)) {
+      if (job) job->cancel();  // a newer change: abandon the render in flight
+      watcher.settle(kSettleMs, kSettleMaxMs);
+      due = true;
+    }
+    if (job && (due || job->done())) {
+      job->join();
+      pictures += report(*job, &last);
+      job.reset();
+      if (o.watch_count > 0 && pictures >= o.watch_count) return 0;
+    }
+  }
 }
 
 int cmd_info(const std::string& path, bool timing) {
@@ -520,6 +744,18 @@ int main(int argc, char** argv) {
                      "mode); default: the scene's output.layers");
   render->add_flag("-q,--quiet", ro.quiet, "No progress line and no stats");
   render->add_flag("--no-preview", ro.no_preview, "Do not write the PNG preview");
+  auto* watch_flag = render->add_flag(
+      "--watch", ro.watch,
+      "Re-render at preview settings (at most 4 spp and 512 pixels on the long side, unless "
+      "--spp/--width/--height/--pixel-bounds say otherwise) whenever the scene file or a file it "
+      "names "
+      "changes; a newer change abandons the render in flight, a bad edit keeps the last "
+      "picture. Stop with Ctrl-C");
+  render
+      ->add_option("--watch-count", ro.watch_count,
+                   "With --watch: stop (exit 0) after this many pictures, 1..1000000")
+      ->check(CLI::Range(1, 1000000))
+      ->needs(watch_flag);
 
   auto* def = app.add_subcommand("default-scene",
                                  "Print the built-in default scene as a scene file to start from.");
@@ -600,7 +836,7 @@ int main(int argc, char** argv) {
   }
   ro.mode_given = mode_opt->count() > 0;
   try {
-    if (*render) return cmd_render(ro);
+    if (*render) return ro.watch ? cmd_watch(ro) : cmd_render(ro);
     if (*def) {
       std::cout << scene::default_scene_json();
       return 0;

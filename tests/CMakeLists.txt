@@ -12,3 +12,5 @@ add_test(NAME cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:
 add_test(NAME tiles COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tiles_test.sh $<TARGET_FILE:tressel>)
 add_test(NAME fences COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/fence_test.sh ${CMAKE_BINARY_DIR}/fences.txt ${CMAKE_SOURCE_DIR})
 add_test(NAME fences_reject_bad_includes COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/fence_selftest.sh ${CMAKE_BINARY_DIR}/fences.txt ${CMAKE_SOURCE_DIR})
+add_test(NAME cli_watch COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/watch_test.sh $<TARGET_FILE:tressel>)
+set_tests_properties(cli_watch PROPERTIES TIMEOUT 240)

@@ -96,6 +96,13 @@ pid=
 [ -s "$work/big.png" ] && [ -s "$work/big.exr" ]; check "SIGINT leaves the pictures" $?
 [ -z "$(ls -A "$work" | grep '\.tmp')" ]; check "no temporary files after SIGINT" $?
 
+# A region keeps the frame's size (its pixel bounds are the frame's).
+timeout 60 "$tressel" render --watch "$work/big.json" -o "$work/tile.exr" --threads 2 \
+  --pixel-bounds 0,64,0,32 --watch-count 1 >"$work/log_tile" 2>&1
+rc=$?
+[ $rc -eq 0 ] && grep -q '(pixels \[0, 64) x \[0, 32) of 1024 x 768, 4 spp' "$work/log_tile"
+check "--pixel-bounds: the frame keeps its size, the samples the preview's" $?
+
 # 3. A newer edit abandons the render in flight (256 spp at 512 x 384: tens of
 # seconds on two threads, cancelled within a 16 x 16 tile), and SIGINT during a render.
 echo '{ "hair": { "count": 2000 }, "render": { "width": 512, "height": 384 } }' >"$work/slow.json"

@@ -6,10 +6,7 @@ tressel=$1
 src=$(cd "$(dirname "$0")/.." && pwd)
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
-pass=0 fail=0
-check() {  # name, condition result
-  if [ "$2" = 0 ]; then pass=$((pass + 1)); else fail=$((fail + 1)); echo "FAIL: $1"; fi
-}
+. "$(dirname "$0")/harness.sh"
 
 "$tressel" --version | grep -q '^tressel [0-9]'; check "--version prints the version" $?
 "$tressel" --help | grep -q 'render'; check "--help lists render" $?
@@ -217,5 +214,4 @@ wait $pid; rc=$?
 [ $rc -eq 143 ] && [ -n "$seen" ] && [ -z "$(ls -A "$work/sigexp")" ]; check "SIGTERM while an export writes: exit 143, its temporary file removed (saw: $seen)" $?
 noleft '*.tmp*'; check "no temporary file anywhere" $?
 
-echo "cli: $pass passed, $fail failed"
-[ $fail -eq 0 ]
+finish cli

@@ -11,10 +11,7 @@ tressel=$1
 src=$(cd "$(dirname "$0")/.." && pwd)
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
-pass=0 fail=0
-check() {  # name, condition result
-  if [ "$2" = 0 ]; then pass=$((pass + 1)); else fail=$((fail + 1)); echo "FAIL: $1"; fi
-}
+. "$(dirname "$0")/harness.sh"
 export TRESSEL=$tressel
 size=(--width 90 --height 70 --spp 4)
 # A small, quick scene: fewer hairs, the default style.
@@ -76,5 +73,4 @@ check "--frame beyond the orbit rejected" $?
 [ $? -eq 1 ] && grep -q 'has no camera.orbit' "$work/err"
 check "--frame without an orbit rejected" $?
 
-echo "tiles: $pass passed, $fail failed"
-[ "$fail" -eq 0 ]
+finish tiles

@@ -15,10 +15,7 @@ cleanup() {
   rm -rf "$work"
 }
 trap cleanup EXIT
-pass=0 fail=0
-check() {  # name, condition result
-  if [ "$2" = 0 ]; then pass=$((pass + 1)); else fail=$((fail + 1)); echo "FAIL: $1"; fi
-}
+. "$(dirname "$0")/harness.sh"
 # wait_for N PATTERN: until $log holds N lines matching PATTERN (ERE), 30 s at most.
 log=
 wait_for() {
@@ -129,5 +126,4 @@ pid=
 "$tressel" render "$work/scene.json" --watch-count 2 >/dev/null 2>&1; rc=$?
 [ $rc -ne 0 ]; check "--watch-count needs --watch" $?
 
-echo "watch: $pass passed, $fail failed"
-[ "$fail" -eq 0 ]
+finish watch

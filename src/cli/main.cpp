@@ -705,14 +705,8 @@ const CLI::Validator kFinite(
     },
     "FINITE");
 
-int main(int argc, char** argv) {
-  // Ctrl-C or SIGTERM while writing: the temporary files go, exit 130 or 143.
-  remove_temporaries_on_interrupt();
-  CLI::App app{"Tressel: hairstyles from curly volumetric textures, ray traced with Embree."};
-  app.set_version_flag("--version", std::string("tressel ") + TRESSEL_VERSION);
-  app.require_subcommand(1);
-
-  RenderOptions ro;
+/// The `render` command and its options, filling `ro`; `*mode` is its --mode option.
+CLI::App* add_render_command(CLI::App& app, RenderOptions& ro, CLI::Option** mode) {
   auto* render = app.add_subcommand("render", "Render a still to EXR (plus a PNG preview).");
   render
       ->add_option("scene", ro.scene_path, "Scene file (JSON); omitted: the built-in default scene")
@@ -726,7 +720,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 16384));
   render->add_option("--threads", ro.threads, "Worker threads, 0 = all cores (0..1024)")
       ->check(CLI::Range(0, 1024));
-  auto* mode_opt =
+  *mode =
       render->add_option("--mode", ro.mode,
                          "strands (ray-traced curves), texels (ray-marched volumetric texels) or "
                          "raster (OpenGL prisms); default: the scene's render.mode");
@@ -738,10 +732,11 @@ int main(int argc, char** argv) {
                    "Frame K of the scene's camera.orbit (0..frames-1); output names take the "
                    "frame number (#### or %04d in -o, else .NNNN before .exr)")
       ->check(CLI::Range(0, 1000000));
-  render->add_option("--layers", ro.layers,
-                     "Compositing layers in the EXR besides R G B A Z coverage: all, or a list "
-                     "of diffuse,specular,ambient,background,shadow,tangent,group_id (strands "
-                     "mode); default: the scene's output.layers");
+  render->add_option(
+      "--layers", ro.layers,
+      "Compositing layers in the EXR besides R G B A Z coverage: all, or a list "
+      "of diffuse,specular,ambient,background,shadow,tangent,group_id,cryptomatte (strands "
+      "mode); default: the scene's output.layers");
   render->add_flag("-q,--quiet", ro.quiet, "No progress line and no stats");
   render->add_flag("--no-preview", ro.no_preview, "Do not write the PNG preview");
   auto* watch_flag = render->add_flag(
@@ -756,6 +751,20 @@ int main(int argc, char** argv) {
                    "With --watch: stop (exit 0) after this many pictures, 1..1000000")
       ->check(CLI::Range(1, 1000000))
       ->needs(watch_flag);
+
+  return render;
+}
+
+int main(int argc, char** argv) {
+  // Ctrl-C or SIGTERM while writing: the temporary files go, exit 130 or 143.
+  remove_temporaries_on_interrupt();
+  CLI::App app{"Tressel: hairstyles from curly volumetric textures, ray traced with Embree."};
+  app.set_version_flag("--version", std::string("tressel ") + TRESSEL_VERSION);
+  app.require_subcommand(1);
+
+  RenderOptions ro;
+  CLI::Option* mode_opt = nullptr;
+  auto* render = add_render_command(app, ro, &mode_opt);
 
   auto* def = app.add_subcommand("default-scene",
                                  "Print the built-in default scene as a scene file to start from.");

@@ -28,9 +28,21 @@ for mode in strands texels raster; do
   oiiotool "$work/full_$mode.exr" "$work/tiled_$mode.exr" --fail 0 --failpercent 0 --diff \
     >"$work/odiff" 2>&1
   check "$mode: every channel equal (oiiotool --diff --fail 0)" $?
-  ls "$work/tiles_$mode"/tile_*_0000.exr 2>/dev/null | wc -l | grep -qx 4
+  ls "$work/tiles_$mode"/tile_*.exr 2>/dev/null | wc -l | grep -qx 4
   check "$mode: four tile files" $?
 done
+
+# The frame size from the scene file (no --width/--height), and every layer tiled.
+sed 's/"width": 768/"width": 64/; s/"height": 768/"height": 48/; s/"spp": 16/"spp": 2/' \
+  "$work/scene.json" >"$work/small.json"
+"$tressel" render "$work/small.json" -q --layers all -o "$work/full_layers.exr" &&
+  "$src/tools/render-tiles" "$work/small.json" 3 "$work/tiled_layers.exr" --layers all 2>"$work/err"
+check "render-tiles takes the frame size from the scene ($(tail -1 "$work/err"))" $?
+oiiotool "$work/full_layers.exr" "$work/tiled_layers.exr" --fail 0 --failpercent 0 --diff \
+  >"$work/odiff" 2>&1
+check "tiles with every layer (Cryptomatte too) merge to the full render" $?
+oiiotool --info -v "$work/tiled_layers.exr" | grep -q 'cryptomatte/.*/manifest'
+check "the merged EXR keeps the Cryptomatte manifest" $?
 
 # A tile's windows: the data window is the region, the display window the frame.
 "$tressel" render "$work/scene.json" -q "${size[@]}" --pixel-bounds 10,40,20,35 -o "$work/tile.exr"
@@ -72,5 +84,11 @@ check "--frame beyond the orbit rejected" $?
 "$tressel" render "$work/scene.json" -q "${size[@]}" --frame 1 -o "$work/x.exr" 2>"$work/err"
 [ $? -eq 1 ] && grep -q 'has no camera.orbit' "$work/err"
 check "--frame without an orbit rejected" $?
+# Frame patterns apply only to frames: without an orbit, # and % are literal.
+"$tressel" render "$work/scene.json" "${size[@]}" -o "$work/100%_##.exr" --dry-run | grep -qx "output $work/100%_##.exr"
+check "no orbit: # and % stay in the name" $?
+"$tressel" render "$work/orbit.json" "${size[@]}" --frame 7 -o "$work/a%%_%03d_##.exr" --dry-run |
+  grep -qx "output $work/a%_007_##.exr"
+check "orbit: %% is a %, the first pattern takes the frame" $?
 
 finish tiles

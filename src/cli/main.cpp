@@ -42,52 +42,81 @@ struct RenderOptions {
   int frame = -1;            ///< -1: not given
   bool watch = false;        ///< --watch: re-render at preview settings on every change
   int watch_count = 0;       ///< --watch-count: stop after this many pictures (0: never)
+  bool dry_run = false;      ///< --dry-run: print the output path and frame size, render nothing
 };
 
-/// "x0,x1,y0,y1" (pbrt-v4's --pixelbounds: half-open ranges) as bounds.
+/// "x0,x1,y0,y1" (pbrt-v4's --pixelbounds: half-open ranges) as bounds; each a
+/// non-negative integer, and each range non-empty.
 scene::PixelBounds parse_pixel_bounds(const std::string& text) {
+  const std::string what = "--pixel-bounds \"" + text + "\": ";
   int v[4];
-  char end;
-  if (std::sscanf(text.c_str(), "%d,%d,%d,%d%c", &v[0], &v[1], &v[2], &v[3], &end) != 4)
-    throw InputError("--pixel-bounds \"" + text +
-                     "\": must be x0,x1,y0,y1 (four integers: pixels [x0, x1) x [y0, y1))");
+  size_t pos = 0;
+  for (int k = 0; k < 4; ++k) {
+    const size_t end = k < 3 ? text.find(',', pos) : text.size();
+    const std::string field = end == std::string::npos ? "" : text.substr(pos, end - pos);
+    const bool digits =
+        !field.empty() && field.size() <= 5 && std::all_of(field.begin(), field.end(), [](char c) {
+          return std::isdigit(static_cast<unsigned char>(c));
+        });
+    if (!digits)
+      throw InputError(what +
+                       "must be x0,x1,y0,y1: four integers 0..16384, pixels [x0, x1) x [y0, y1)");
+    v[k] = std::stoi(field);
+    pos = end + 1;
+  }
+  if (v[0] >= v[1] || v[2] >= v[3])
+    throw InputError(what + "must be x0 < x1 and y0 < y1 (the ranges are half-open)");
   return {v[0], v[1], v[2], v[3]};
 }
 
-/// The output path of frame `frame`: a run of '#' becomes the zero-padded frame
-/// number ("out.####.exr" -> "out.0007.exr"), as does a printf-style %d or %0Nd;
-/// without either, a frame given (frame >= 0) goes before the extension as .NNNN.
-std::string frame_path(const std::string& path, int frame) {
+/// The output path of frame `frame` (-1: no --frame), where `frames` says the scene has
+/// a camera orbit or --frame was given; otherwise the path is used as it is. In the
+/// file name, the first run of '#' becomes the zero-padded frame number
+/// ("out.####.exr" -> "out.0007.exr"), or the first %d or %0Nd (N 1..9) the printf-style
+/// number; "%%" is a literal %, and any other % is itself. Without a pattern, a frame
+/// given goes before the extension as .NNNN.
+std::string frame_path(const std::string& path, int frame, bool frames) {
+  if (!frames) return path;
   const auto slash = path.find_last_of('/');
   const size_t base = slash == std::string::npos ? 0 : slash + 1;
-  const auto hash = path.find('#', base);
-  if (hash != std::string::npos) {
-    size_t n = 0;
-    while (hash + n < path.size() && path[hash + n] == '#') ++n;
-    std::string num = std::to_string(std::max(frame, 0));
-    if (num.size() < n) num.insert(0, n - num.size(), '0');
-    return path.substr(0, hash) + num + path.substr(hash + n);
-  }
-  const auto pct = path.find('%', base);
-  if (pct != std::string::npos) {
-    size_t k = pct + 1;
-    std::string width;
-    while (k < path.size() && std::isdigit(static_cast<unsigned char>(path[k]))) width += path[k++];
-    if (k < path.size() && path[k] == 'd' && (width.empty() || width[0] == '0') &&
-        width.size() <= 3) {
-      char num[32];
-      std::snprintf(num, sizeof num, ("%" + width + "d").c_str(), std::max(frame, 0));
-      return path.substr(0, pct) + num + path.substr(k + 1);
+  const int f = std::max(frame, 0);
+  std::string out = path.substr(0, base);
+  bool done = false;
+  for (size_t i = base; i < path.size();) {
+    const char c = path[i];
+    if (!done && c == '#') {
+      size_t n = 0;
+      while (i + n < path.size() && path[i + n] == '#') ++n;
+      std::string num = std::to_string(f);
+      if (num.size() < n) num.insert(0, n - num.size(), '0');
+      out += num, i += n, done = true;
+      continue;
     }
-    throw InputError("output " + path +
-                     ": a frame pattern is %d or %0Nd (or a run of #), nothing else after %");
+    if (c == '%' && i + 1 < path.size() && path[i + 1] == '%') {
+      out += '%', i += 2;
+      continue;
+    }
+    if (!done && c == '%') {
+      size_t k = i + 1;
+      const bool zero = k < path.size() && path[k] == '0';
+      if (zero) ++k;
+      int width = 0;
+      if (zero && k < path.size() && path[k] >= '1' && path[k] <= '9') width = path[k++] - '0';
+      if (k < path.size() && path[k] == 'd' && (!zero || width > 0)) {
+        std::string num = std::to_string(f);
+        if (num.size() < size_t(width)) num.insert(0, size_t(width) - num.size(), '0');
+        out += num, i = k + 1, done = true;
+        continue;
+      }
+    }
+    out += c, ++i;
   }
-  if (frame < 0) return path;
+  if (done || frame < 0) return out;
   char num[32];
   std::snprintf(num, sizeof num, ".%04d", frame);
-  const auto dot = path.find_last_of('.');
-  return dot != std::string::npos && dot >= base ? path.substr(0, dot) + num + path.substr(dot)
-                                                 : path + num;
+  const auto dot = out.find_last_of('.');
+  return dot != std::string::npos && dot >= base ? out.substr(0, dot) + num + out.substr(dot)
+                                                 : out + num;
 }
 
 scene::Scene load(const std::string& path) {
@@ -235,7 +264,7 @@ void apply_render_options(scene::Scene& sc, const RenderOptions& o) {
   }
   if (!o.layers.empty()) sc.output.layers = scene::parse_layers(o.layers, "--layers " + o.layers);
   if (!o.output.empty()) sc.output.path = o.output;
-  sc.output.path = frame_path(sc.output.path, o.frame);
+  sc.output.path = frame_path(sc.output.path, o.frame, sc.camera.orbit.frames > 0 || o.frame >= 0);
   if (o.no_preview) sc.output.preview = false;
 }
 
@@ -256,6 +285,12 @@ int cmd_render(const RenderOptions& o) {
   scene::Scene sc = load(o.scene_path);
   apply_render_options(sc, o);
   check_render_outputs(o.scene_path, sc);
+  if (o.dry_run) {
+    // What the render would write, and the frame, without modeling (for scripts).
+    std::printf("output %s\nframe %d %d\n", sc.output.path.c_str(), sc.render.width,
+                sc.render.height);
+    return 0;
+  }
 
   if (sc.render.mode == scene::RenderMode::raster && sc.render.shadows && !o.quiet)
     std::fprintf(stderr,
@@ -376,7 +411,9 @@ class WatchRender {
     try {
       accel::Device device(scene_.render.threads);
       scene::Model model = scene::build_model(scene_, device, scene::Stage::hair, &cancel_);
-      warnings_ = model.scalp.warnings;
+      warnings_.clear();
+      if (model.head_fit) warnings_ = model.head_fit->warnings;
+      warnings_.insert(warnings_.end(), model.scalp.warnings.begin(), model.scalp.warnings.end());
       still::Result r = still::render(scene_, model, device, false, &cancel_);
       warnings_.insert(warnings_.end(), r.warnings.begin(), r.warnings.end());
       check_cancel(&cancel_);  // finished, but a newer change is waiting: write nothing
@@ -739,6 +776,9 @@ CLI::App* add_render_command(CLI::App& app, RenderOptions& ro, CLI::Option** mod
       "mode); default: the scene's output.layers");
   render->add_flag("-q,--quiet", ro.quiet, "No progress line and no stats");
   render->add_flag("--no-preview", ro.no_preview, "Do not write the PNG preview");
+  render->add_flag("--dry-run", ro.dry_run,
+                   "Check the scene and options, print the output path (\"output PATH\") and "
+                   "the frame size (\"frame W H\"), and render nothing");
   auto* watch_flag = render->add_flag(
       "--watch", ro.watch,
       "Re-render at preview settings (at most 4 spp and 512 pixels on the long side, unless "

@@ -387,7 +387,9 @@ Image render(const RenderInput& in, RenderStats* stats, bool progress_enabled) {
               ++layers.hair_samples;
               const uint32_t g = hair < in.hair_group.size() ? in.hair_group[hair] : 0;
               layers.add_group(g);
-              if (g > 0 && g < in.crypto_id.size()) layers.add_crypto(in.crypto_id[g]);
+              if (!in.crypto_id.empty())
+                layers.add_crypto(g > 0 && g + 1 < in.crypto_id.size() ? in.crypto_id[g]
+                                                                       : in.crypto_id.back());
             }
           } else {
             sum += shader.shade_head(*h, cam.eye, dir);

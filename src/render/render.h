@@ -54,7 +54,8 @@ struct RenderInput {
   /// scalp), 0 for none; empty: 0 everywhere.
   std::vector<uint32_t> hair_group = {};
   /// For the cryptomatte layer: per group id, the Cryptomatte id (MurmurHash3 of the
-  /// group's name as a float); entry 0 is the head's.
+  /// group's name as a float); entry 0 is the head's, the last one that of hair
+  /// without a group (from a file).
   std::vector<float> crypto_id = {};
   /// Optional: set from another thread to abandon the render (between tiles; it
   /// throws Cancelled).

@@ -507,6 +507,9 @@ void read_render(ReadContext& ctx, const json* j, RenderSettings& s) {
     if (!ok)
       ctx.problem("/render/pixel_bounds",
                   "must be [x0, x1, y0, y1]: four integers 0..16384 (got " + b->dump() + ")");
+    else if ((*b)[0].get<int>() >= (*b)[1].get<int>() || (*b)[2].get<int>() >= (*b)[3].get<int>())
+      ctx.problem("/render/pixel_bounds",
+                  "must be x0 < x1 and y0 < y1 (the ranges are half-open; got " + b->dump() + ")");
     else
       s.pixel_bounds = {(*b)[0].get<int>(), (*b)[1].get<int>(), (*b)[2].get<int>(),
                         (*b)[3].get<int>()};

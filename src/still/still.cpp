@@ -137,8 +137,10 @@ void need_volumes(const scene::Scene& sc, const scene::Model& model, const char*
                      "\"strands\" with fibre shadows, or \"raster\")");
 }
 
-/// The head's name in the Cryptomatte manifest.
-constexpr const char* kHeadName = "head";
+/// The head's name in the Cryptomatte manifest, and the name of hair from a file
+/// (which has no groups); the prefix keeps them apart from any group's name.
+constexpr const char* kHeadName = "tressel:head";
+constexpr const char* kFileHairName = "tressel:hair";
 
 std::string json_string(const std::string& text) {
   std::string out = "\"";
@@ -158,6 +160,7 @@ void add_cryptomatte_metadata(const scene::Model& model, Image& img) {
   std::string manifest = "{";
   std::vector<std::string> names{kHeadName};
   for (const auto& g : model.scalp.groups) names.push_back(g.name);
+  names.push_back(kFileHairName);
   for (size_t i = 0; i < names.size(); ++i) {
     const float id = cryptomatte_id(names[i]);
     uint32_t bits;
@@ -226,6 +229,7 @@ void render_strands(const scene::Scene& sc, const scene::Model& model, accel::De
   if (crypto) {
     in.crypto_id.push_back(cryptomatte_id(kHeadName));
     for (const auto& g : model.scalp.groups) in.crypto_id.push_back(cryptomatte_id(g.name));
+    in.crypto_id.push_back(cryptomatte_id(kFileHairName));  // hair without a group
   }
   r.image = render::render(in, &rs, progress);
   if (sc.output.has(scene::Layer::group_id))

@@ -143,7 +143,7 @@ TEST(Layers, SumToTheBeautyAndHoldShadowTangentAndGroup) {
   EXPECT_EQ(meta[prefix + "name"], "CryptoHair");
   EXPECT_EQ(meta[prefix + "hash"], "MurmurHash3_32");
   EXPECT_EQ(meta[prefix + "conversion"], "uint32_to_float32");
-  EXPECT_NE(meta[prefix + "manifest"].find("\"head\": \""), std::string::npos);
+  EXPECT_NE(meta[prefix + "manifest"].find("\"tressel:head\": \""), std::string::npos);
   for (const auto& g : m.scalp.groups)
     EXPECT_NE(meta[prefix + "manifest"].find("\"" + g.name + "\": \""), std::string::npos);
 }

@@ -1,5 +1,6 @@
 #include "scalp/scalp.h"
 
+#include <tbb/parallel_for.h>
 #include <tiny_obj_loader.h>
 
 #include <algorithm>
@@ -242,11 +243,11 @@ void place_vertices(Scalp& s, const ScalpParams& params, const accel::MeshQuery&
     s.directions.resize(nv);
     s.normals.resize(nv);
     s.projected.assign(nv, 1);
-    for (size_t i = 0; i < nv; ++i) {
+    tbb::parallel_for(size_t(0), nv, [&](size_t i) {
       Vec3 d = s.positions[i] - s.center;
       s.directions[i] = glm::length(d) > 0 ? glm::normalize(d) : Vec3(0, 1, 0);
       head.closest_point(s.positions[i], nullptr, &s.normals[i]);
-    }
+    });
   } else {
     s.sphere = make_cube_sphere(params.subdivisions);
     Mat3 rot = rotation_xyz_degrees(params.rotation_deg);
@@ -255,7 +256,8 @@ void place_vertices(Scalp& s, const ScalpParams& params, const accel::MeshQuery&
     s.positions.resize(nv);
     s.normals.resize(nv);
     s.projected.assign(nv, 0);
-    for (size_t i = 0; i < nv; ++i) {
+    // Each vertex on its own (one ray and one closest point), in parallel.
+    tbb::parallel_for(size_t(0), nv, [&](size_t i) {
       Vec3 d = glm::normalize(s.sphere.positions[i]);
       s.directions[i] = d;
       Vec3 world_dir = glm::normalize(rot * (d * params.scale));
@@ -268,7 +270,7 @@ void place_vertices(Scalp& s, const ScalpParams& params, const accel::MeshQuery&
         s.positions[i] = params.center + world_dir;
         s.normals[i] = world_dir;
       }
-    }
+    });
   }
 }
 

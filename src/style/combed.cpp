@@ -178,7 +178,7 @@ void keep_edge_clearance(const accel::MeshQuery& head, float clearance, BezierCh
       const float lower =
           std::max(last_sd - glm::length(x - last), -glm::length(x - c.points[0]) - 1e-4f);
       Vec3 n;
-      const float sd = probe_distance(head, x, req + kProbeReach, lower, &n).sd;
+      const float sd = probe_distance(head, x, req + kEdgeProbeReach, lower, &n).sd;
       const float deficit = req - sd;
       bound[k] = deficit, last = x, last_sd = sd;
       if (deficit > worst) worst = deficit, push = n;

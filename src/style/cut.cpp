@@ -1,5 +1,7 @@
 // Cuts and tip curls (METHOD §4): de Casteljau cuts of every edge curve where
 // it first reaches the cut, and C1 cubics appended to the (cut) ends.
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <cmath>
 #include <functional>
@@ -126,28 +128,32 @@ std::vector<uint8_t> Trim::changed_volumes(const Styled& out) const {
 std::vector<BezierChain> Trim::apply(const std::vector<BezierChain>& src,
                                      std::vector<size_t>* reached) const {
   std::vector<BezierChain> P = src;
-  for (size_t k = 0; k < params.cuts.size(); ++k) {
-    const Cut& cut = params.cuts[k];
-    auto f = cut_function(cut, ellipse);
-    for (size_t idx = 0; idx < P.size(); ++idx) {
+  // Each curve on its own, in parallel: the cuts in order, then the tip curl.
+  std::vector<std::function<float(const Vec3&)>> f;
+  for (const Cut& cut : params.cuts) f.push_back(cut_function(cut, ellipse));
+  std::vector<uint8_t> cut_at(reached ? P.size() * params.cuts.size() : 0, 0);
+  tbb::parallel_for(size_t(0), P.size(), [&](size_t idx) {
+    for (size_t k = 0; k < params.cuts.size(); ++k) {
       if (!plan.in_cut[k][curve_group[idx]]) continue;
-      float t = cut_parameter(cut, f, P[idx]);
+      float t = cut_parameter(params.cuts[k], f[k], P[idx]);
       if (t > 0 && t < 1) {
         P[idx] = cut_chain(P[idx], t);
-        if (reached) ++(*reached)[k];
+        if (reached) cut_at[idx * params.cuts.size() + k] = 1;
       }
     }
-  }
-  for (size_t idx = 0; idx < P.size(); ++idx) {
     int tc_index = plan.curl_of[curve_group[idx]];
-    if (tc_index < 0) continue;
+    if (tc_index < 0) return;
     const TipCurl& tc = params.tip_curls[tc_index];
     BezierChain& c = P[idx];
     Vec3 tip = c.points.back();
     Vec3 outward = tip - Vec3(ellipse.axis.x, tip.y, ellipse.axis.z);
     outward = glm::length(outward) > 1e-6f ? glm::normalize(outward) : Vec3(0, 0, 1);
     append_curl(c, tc.length, -outward * (tc.amount * tc.length));
-  }
+  });
+  if (reached)
+    for (size_t idx = 0; idx < P.size(); ++idx)
+      for (size_t k = 0; k < params.cuts.size(); ++k)
+        (*reached)[k] += cut_at[idx * params.cuts.size() + k];
   return P;
 }
 
@@ -159,8 +165,8 @@ std::vector<BezierChain> cut_and_curl(const Trim& trim, const ClearanceCheck& ch
   // curves stay exact cuts of the curves they came from.
   std::vector<uint8_t> active = trim.changed_volumes(out);
   for (int pass = 0; pass < 8 && !active.empty(); ++pass)
-    active = apply_pushes(check.corners, measure_pushes(check, trim.apply(pool, nullptr), active),
-                          pool);
+    active =
+        apply_pushes(check.corners, measure_pushes(check, trim.apply(pool, nullptr), active), pool);
   const auto& cuts = trim.params.cuts;
   std::vector<size_t> reached(cuts.size(), 0);
   std::vector<BezierChain> result = trim.apply(pool, &reached);

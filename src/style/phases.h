@@ -78,6 +78,11 @@ float signed_distance(const accel::MeshQuery& head, const Vec3& x, Vec3* normal)
 /// How far beyond a sample's clearance its distance is measured exactly
 /// (probe_distance's cap is the clearance plus this): farther samples get a bound.
 constexpr float kProbeReach = 0.05f;
+/// The same for the edge curves' push loop, which re-measures only samples whose
+/// bound is not clear: a short reach makes most of its queries find nothing early
+/// (sub256: edge curves 8.2 s -> 5.2 s; the interior checks do better with the
+/// longer reach, whose bounds let later passes skip more).
+constexpr float kEdgeProbeReach = 0.003f;
 
 /// The signed distance at x where the head is near, else a lower bound on it.
 /// Exact (and `normal` set) when |sd| < cap. Otherwise, when `lower` (a known

@@ -281,6 +281,20 @@ void check_render_outputs(const std::string& scene_path, const scene::Scene& sc)
   files.check();
 }
 
+/// Writes the EXR and (if the scene asks for it) its PNG preview, renamed
+/// together: all or nothing. Returns what it wrote, for the message.
+std::string write_render_outputs(const scene::Scene& sc, const Image& image) {
+  AtomicOutputs outputs;
+  image::write_exr(sc.output.path, image, &outputs);
+  std::string png;
+  if (sc.output.preview) {
+    png = image::preview_path(sc.output.path);
+    image::write_png_preview(png, image, sc.render.exposure, &outputs);
+  }
+  outputs.commit();
+  return png.empty() ? sc.output.path : sc.output.path + " and " + png;
+}
+
 int cmd_render(const RenderOptions& o) {
   scene::Scene sc = load(o.scene_path);
   apply_render_options(sc, o);
@@ -302,17 +316,9 @@ int cmd_render(const RenderOptions& o) {
   print_warnings(model);
   still::Result r = still::render(sc, model, device, !o.quiet);
   for (const std::string& w : r.warnings) std::fprintf(stderr, "tressel: warning: %s\n", w.c_str());
-  // The EXR and its preview are renamed together: all or nothing.
-  AtomicOutputs outputs;
-  image::write_exr(sc.output.path, r.image, &outputs);
-  std::string png;
-  if (sc.output.preview) {
-    png = image::preview_path(sc.output.path);
-    image::write_png_preview(png, r.image, sc.render.exposure, &outputs);
-  }
-  outputs.commit();
+  const std::string wrote = write_render_outputs(sc, r.image);
   if (!o.quiet) {
-    std::printf("wrote %s%s%s\n", sc.output.path.c_str(), png.empty() ? "" : " and ", png.c_str());
+    std::printf("wrote %s\n", wrote.c_str());
     std::printf("  %-15s %d x %d, %d spp, mode %s\n", "image", sc.render.width, sc.render.height,
                 sc.render.spp, scene::render_mode_names()[size_t(r.mode)].c_str());
     const scene::PixelBounds& b = sc.render.pixel_bounds;
@@ -359,20 +365,6 @@ void apply_preview_settings(scene::RenderSettings& r, const RenderOptions& o) {
     r.width = std::max(1, int(std::lround(r.width * s)));
     r.height = std::max(1, int(std::lround(r.height * s)));
   }
-}
-
-/// Writes the EXR and (if the scene asks for it) its PNG preview, renamed
-/// together: all or nothing. Returns what it wrote, for the message.
-std::string write_render_outputs(const scene::Scene& sc, const Image& image) {
-  AtomicOutputs outputs;
-  image::write_exr(sc.output.path, image, &outputs);
-  std::string png;
-  if (sc.output.preview) {
-    png = image::preview_path(sc.output.path);
-    image::write_png_preview(png, image, sc.render.exposure, &outputs);
-  }
-  outputs.commit();
-  return png.empty() ? sc.output.path : sc.output.path + " and " + png;
 }
 
 /// One render of the watch loop on its own thread: model, render, write. A

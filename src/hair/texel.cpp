@@ -275,23 +275,29 @@ size_t TexelSet::bytes() const {
   return b;
 }
 
-float TexelSet::extinction_scale(uint32_t k, const Vec3& uvs, Vec3* tangent) const {
+TexelSet::FibreTerms TexelSet::fibre_terms(uint32_t k, const Vec3& uvs, Vec3* tangent) const {
   const StraightTexel& tx = texels[k];
   const uint32_t vi = tx.volume;
   const float t = tx.t0 + uvs.z * (tx.t1 - tx.t0);
-  Vec3 T = volumes[vi].tangent(uvs.x, uvs.y, t);
+  const CurlyVolume& vol = volumes[vi];
+  Vec3 T = vol.tangent(uvs.x, uvs.y, t);
   float len = glm::length(T);
-  auto J = texel_jacobian(tx, uvs);
-  *tangent = len > 0 ? T / len : glm::normalize(J[2]);
-  // Hairs per unit area perpendicular to the fibres: the (u,v) density divided by
-  // the volume element (Pu x Pv) . T.
-  float area = std::fabs(glm::dot(glm::cross(J[0], J[1]), *tangent));
+  *tangent = len > 0 ? T / len : glm::normalize(texel_jacobian(tx, uvs)[2]);
+  // Hairs per unit area perpendicular to the fibres: the (u,v) density divided by the
+  // volume's element (Pu x Pv) . T. The volume is bilinear across, so Pu and Pv are
+  // exact differences of its sides. (The straight texel's own Jacobian is not: its
+  // cross-section may lean against the true tangent, and the area then vanishes.)
+  const Vec3 Pu = vol.eval(1, uvs.y, t) - vol.eval(0, uvs.y, t);
+  const Vec3 Pv = vol.eval(uvs.x, 1, t) - vol.eval(uvs.x, 0, t);
   float st = std::clamp(t, 0.0f, 1.0f) * 16.0f;
   int i = std::min(int(st), 15);
   const auto& S = survival[vi];
   float alive = S[size_t(i)] + (st - i) * (S[size_t(i) + 1] - S[size_t(i)]);
   float r = root_radius + (tip_radius - root_radius) * t;
-  return 2.0f * r * alive / std::max(area, 1e-12f);
+  const float hairs = vi < volume_hairs.size() ? float(volume_hairs[vi]) : 0.0f;
+  const float packed = hairs * alive * 4.0f * r * r;
+  return {2.0f * r * alive,
+          std::max({std::fabs(glm::dot(glm::cross(Pu, Pv), *tangent)), packed, 1e-12f})};
 }
 
 std::array<Vec4, 6> texel_hull(const StraightTexel& tx) {
@@ -356,6 +362,7 @@ TexelSet make_texel_set(const style::Styled& styled, const Strands& strands, con
     for (int i = 0; i <= 16; ++i)
       if (end >= i / 16.0f - 1e-6f) ++reach[vi][size_t(i)];
   }
+  ts.volume_hairs = count;
   ts.survival.resize(nv);
   ts.color.resize(nv, Vec3(-1));
   for (size_t vi = 0; vi < nv; ++vi) {

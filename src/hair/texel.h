@@ -95,9 +95,19 @@ struct TexelSet {
   size_t size() const { return texels.size(); }
   /// Bytes held (for the benchmark's memory figures).
   size_t bytes() const;
-  /// What multiplies the (u, v) density into the extinction at uvs: 2 r(t) alive(t) /
-  /// |(Pu x Pv) . T|; the unit tangent goes to *tangent.
-  float extinction_scale(uint32_t texel, const Vec3& uvs, Vec3* tangent) const;
+  /// The two factors of what multiplies the (u, v) density into the extinction at uvs of
+  /// a texel: the fibre width 2 r(t) alive(t) over the curly volume's own cross-section
+  /// element |(Pu x Pv) . T| (the world area per unit (u, v) across the fibres, where
+  /// the strands really lie). The area is floored where the volume pinches: a cross-
+  /// section cannot hold its hairs closer than side by side. The unit tangent goes to
+  /// *tangent.
+  struct FibreTerms {
+    float width = 0;  ///< 2 r(t) alive(t)
+    float area = 0;   ///< |(Pu x Pv) . T|, at least hairs x (2 r)^2
+  };
+  FibreTerms fibre_terms(uint32_t texel, const Vec3& uvs, Vec3* tangent) const;
+  /// Per volume: its number of hairs (for the area's floor).
+  std::vector<uint32_t> volume_hairs;
 };
 
 /// The six-plane hull of a texel (see TexelSet::hulls).

@@ -58,8 +58,8 @@ TexelIntegrator::TexelIntegrator(const TexelInput& in, bool progress_enabled) : 
     Baked& b = baked_[k];
     for (int c = 0; c < 8; ++c) {
       const Vec3 uvs(float(c & 1), float(c >> 1 & 1), float(c >> 2 & 1));
-      // extinction = density(u, v) * scale: what else TexelSet::sample computes is smooth.
-      b.scale[size_t(c)] = ts.extinction_scale(uint32_t(k), uvs, &b.tangent[size_t(c)]);
+      const hair::TexelSet::FibreTerms f = ts.fibre_terms(uint32_t(k), uvs, &b.tangent[size_t(c)]);
+      b.width[size_t(c)] = f.width, b.area[size_t(c)] = f.area;
     }
     auto J = hair::texel_jacobian(tx, Vec3(0.5f));
     const int m = std::max(1, ts.density[tx.volume].size);
@@ -108,7 +108,7 @@ float TexelIntegrator::extinction_scale(uint32_t k, const Vec3& uvs, const Vec3&
   const float len = glm::length(T);
   Vec3 t = len > 0 ? T / len : b.tangent[0];
   if (tangent) *tangent = t;
-  return trilerp(b.scale, uvs) * sin_between(unit_dir, t);
+  return trilerp(b.width, uvs) / trilerp(b.area, uvs) * sin_between(unit_dir, t);
 }
 
 template <class Knot>
@@ -392,14 +392,12 @@ void TexelIntegrator::build_cache(bool progress_enabled) {
               const detail::LightSample ls = detail::sample_light(sc.lights[l], x);
               float tfar = ls.tfar, head = 1.0f;
               if (auto h = in_.head_scene->intersect(x, ls.L, 0.0f, ls.tfar)) tfar = h->t, head = 0;
-              double tau_all = 0, tau_others = 0;
-              if (per_fibre > 0)
-                ray_optical_depths(x, ls.L, tfar, in_.others_depth ? tx.volume : UINT32_MAX,
-                                   scratch, max_tau / per_fibre, &tau_all, &tau_others);
+              const double tau = per_fibre > 0 ? ray_optical_depth(x, ls.L, 0.0f, tfar, 0.0f,
+                                                                   scratch, max_tau / per_fibre)
+                                               : 0.0;
               float* p = slot + i * kCacheValues;
-              p[0] = float(std::min(per_fibre * tau_all, max_tau));
-              p[1] = float(std::min(per_fibre * tau_others, max_tau));
-              p[2] = head;
+              p[0] = float(std::min(per_fibre * tau, max_tau));
+              p[1] = head;
             }
           }
         }
@@ -410,29 +408,6 @@ void TexelIntegrator::build_cache(bool progress_enabled) {
   check_cancel(in_.cancel);
   if (in_.skin_cache) build_skin_cache();
   cache_seconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-
-void TexelIntegrator::ray_optical_depths(const Vec3& org, const Vec3& dir, float tfar,
-                                         uint32_t volume, Scratch& s, double max_depth, double* all,
-                                         double* others) const {
-  const Vec3 unit = glm::normalize(dir);
-  const hair::TexelSet& ts = *in_.texels;
-  double tau = 0, tau_o = 0, sigma = 0, sigma_o = 0;
-  march_ray(
-      org, dir, 0.0f, tfar, in_.scene->render.texel.steps, 0.0f, 0.0f, s,
-      [&](uint32_t k, int, const Vec3& uvs, float, float* f, Vec3*) {
-        *f = extinction_scale(k, uvs, unit);
-      },
-      [&](float sk, const Vec3&, uint32_t k) {
-        sigma += sk;
-        if (ts.texels[k].volume != volume) sigma_o += sk;
-      },
-      [&](float, float dl) {
-        tau += sigma * dl, tau_o += sigma_o * dl;
-        sigma = sigma_o = 0;
-        return tau_o < max_depth;
-      });
-  *all = tau, *others = tau_o;
 }
 
 void TexelIntegrator::build_skin_cache() {
@@ -483,13 +458,13 @@ float TexelIntegrator::skin_hair_visibility(int slot, const accel::Hit& h) const
          h.u * skin_[tri[1] * S + size_t(slot)] + h.v * skin_[tri[2] * S + size_t(slot)];
 }
 
-Vec3 TexelIntegrator::cache_lookup(uint32_t texel, int slot, const Vec3& uvs,
+Vec2 TexelIntegrator::cache_lookup(uint32_t texel, int slot, const Vec3& uvs,
                                    Vec2* head_range) const {
   const int g = grid_, gs = grid_s_;
   const float* c = &cache_[((size_t(texel) * slots_ + size_t(slot)) * g * g * gs) * kCacheValues];
   if (g == 1 && gs == 1) {
-    if (head_range) *head_range = Vec2(c[2]);
-    return Vec3(c[0], c[1], c[2]);
+    if (head_range) *head_range = Vec2(c[1]);
+    return Vec2(c[0], c[1]);
   }
   // Trilinear on the grid of points i / (g - 1), which includes the faces. Optical depth
   // is interpolated, not transmittance: through a homogeneous slab it is linear in depth.
@@ -505,7 +480,7 @@ Vec3 TexelIntegrator::cache_lookup(uint32_t texel, int slot, const Vec3& uvs,
     i0[a] = std::min(int(x), n[a] - 2);
     f[a] = x - float(i0[a]);
   }
-  Vec3 r(0);
+  Vec2 r(0);
   Vec2 range(1, 0);
   for (int corner = 0; corner < 8; ++corner) {
     int x = std::min(i0[0] + (corner & 1), g - 1), y = std::min(i0[1] + (corner >> 1 & 1), g - 1),
@@ -513,8 +488,8 @@ Vec3 TexelIntegrator::cache_lookup(uint32_t texel, int slot, const Vec3& uvs,
     float w = (corner & 1 ? f[0] : 1 - f[0]) * (corner & 2 ? f[1] : 1 - f[1]) *
               (corner & 4 ? f[2] : 1 - f[2]);
     const float* p = c + kCacheValues * size_t((z * g + y) * g + x);
-    r += w * Vec3(p[0], p[1], p[2]);
-    range = Vec2(std::min(range.x, p[2]), std::max(range.y, p[2]));
+    r += w * Vec2(p[0], p[1]);
+    range = Vec2(std::min(range.x, p[1]), std::max(range.y, p[1]));
   }
   if (head_range) *head_range = range;
   return r;
@@ -534,16 +509,16 @@ float TexelIntegrator::strand_visibility(size_t light, uint32_t volume, const Ve
   if (it != first) --it;
   const hair::StraightTexel& tx = ts.texels[*it];
   const float s = tx.t1 > tx.t0 ? std::clamp((t - tx.t0) / (tx.t1 - tx.t0), 0.0f, 1.0f) : 0.5f;
-  // A strand's shadow ray skips the hair it starts on; the continuum's counterpart skips
-  // the strand's own volume (see docs/TEXELS.md): a combed volume is a sheet a couple of
-  // fibres thick, and the strands a camera sees lie on its outer face.
+  // The depth through all hair, the strand's own volume included, as a strand's shadow
+  // ray crosses the other hairs of its volume (it skips only its own hair, 1 / N of the
+  // volume's depth).
   Vec2 head;
-  const Vec3 c = cache_lookup(*it, cache_slot_[light], Vec3(uv.x, uv.y, s), &head);
+  const Vec2 c = cache_lookup(*it, cache_slot_[light], Vec3(uv.x, uv.y, s), &head);
   // The head's shadow is traced where its edge crosses the cache cell (its corners
   // disagree); where all eight see the light, or none does, the cache answers.
   if (head.y <= 0) return 0.0f;
   if (head.x < 1 && in_.head_scene->occluded(x, L, 0.0f, tfar)) return 0.0f;
-  return std::exp(-c.y);
+  return std::exp(-c.x);
 }
 
 template <class Marcher>
@@ -623,8 +598,8 @@ TexelIntegrator::Radiance TexelIntegrator::radiance(const Vec3& org, const Vec3&
       if (fr.x + fr.y + fr.z <= 0) continue;
       float v = 1.0f;
       if (cache_slot_[l] >= 0) {
-        const Vec3 c = cache_lookup(k, cache_slot_[l], uvs);
-        v = c.z * std::exp(-c.x);
+        const Vec2 c = cache_lookup(k, cache_slot_[l], uvs);
+        v = c.y * std::exp(-c.x);
       }
       L += v * ls.intensity * fr;
     }

@@ -31,10 +31,6 @@ struct TexelInput {
   /// Cache the hair's shadow on the skin per head vertex (the texel renderer's skin);
   /// texel-shadowed strands trace the skin's shadow through fibres and need none.
   bool skin_cache = true;
-  /// Also cache the optical depth through the texels of other volumes, which
-  /// texel-shadowed strands read (the texel renderer reads only the depth through all):
-  /// without it a cache ray stops once the depth through all texels is opaque.
-  bool others_depth = true;
   /// Optional: set from another thread to abandon the light cache or the render
   /// (between chunks and tiles; it throws Cancelled).
   const CancelFlag* cancel = nullptr;
@@ -206,11 +202,15 @@ class TexelIntegrator {
   /// Per texel, what the march reads besides the density map.
   struct Baked {
     std::array<Vec3, 8> tangent;  ///< unit fibre direction dT/dt at the corners
-    std::array<float, 8> scale;   ///< 2 r(t) alive(t) / |(Pu x Pv) . T| at the corners
+    std::array<float, 8> width;   ///< 2 r(t) alive(t) at the corners
+    std::array<float, 8> area;    ///< the volume's |(Pu x Pv) . T| at the corners
     float cell;                   ///< world size of a finest density cell (for the level)
   };
   /// What multiplies the density map into the extinction across the ray at uvs of texel
-  /// k (the baked scale times sin(ray, fibre)); the unit tangent to *tangent if given.
+  /// k: the fibre width over the cross-section element, each interpolated from the
+  /// corners (the area, not its reciprocal: where a volume narrows toward one corner,
+  /// 1 / area is far from linear), times sin(ray, fibre); the unit tangent to *tangent
+  /// if given.
   float extinction_scale(uint32_t k, const Vec3& uvs, const Vec3& unit_dir,
                          Vec3* tangent = nullptr) const;
   float level_for(uint32_t k, float footprint) const;
@@ -247,15 +247,10 @@ class TexelIntegrator {
   double ray_optical_depth(const Vec3& org, const Vec3& dir, float tnear, float tfar,
                            float footprint, Scratch& s, double max_depth) const;
   /// Trilinear interpolation in texel k's cache grid for `slot`: (optical depth of all
-  /// hair, of the hair of other volumes, head visibility); the head visibility's least
+  /// hair, head visibility); the head visibility's least
   /// and greatest value over the cell's corners to *head_range.
-  Vec3 cache_lookup(uint32_t texel, int slot, const Vec3& uvs, Vec2* head_range = nullptr) const;
-  /// The optical depth over (0, tfar) through all texels and through those of other
-  /// volumes than `volume` (UINT32_MAX: every volume counts as other, and the two are
-  /// the same); the march stops once the latter passes max_depth.
-  void ray_optical_depths(const Vec3& org, const Vec3& dir, float tfar, uint32_t volume, Scratch& s,
-                          double max_depth, double* all, double* others) const;
-  static constexpr size_t kCacheValues = 3;
+  Vec2 cache_lookup(uint32_t texel, int slot, const Vec3& uvs, Vec2* head_range = nullptr) const;
+  static constexpr size_t kCacheValues = 2;
   /// A camera ray stops once less than this much of what lies behind still shows.
   static constexpr double kOpaque = 0.02;
   void build_cache(bool progress);
@@ -278,7 +273,7 @@ class TexelIntegrator {
   int grid_s_ = 0;                      ///< light cache points along s (the fibres)
   std::vector<int> cache_slot_;         ///< per light: its slot in the cache, or -1 (no shadows)
   int slots_ = 0;
-  std::vector<float> cache_;  ///< [texel][slot][s][v][u][3]: cache_lookup's three values
+  std::vector<float> cache_;  ///< [texel][slot][s][v][u][2]: cache_lookup's two values
   std::vector<float> skin_;   ///< [head vertex][slot]: the hair's transmittance there
   double cache_seconds_ = 0;
 };

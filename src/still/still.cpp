@@ -112,8 +112,7 @@ struct TexelStack {
                    ? std::make_unique<accel::TexelScene>(device, texels.bounds, &texels.hulls,
                                                          render::camera_margin(sc, texels))
                    : nullptr),
-        integrator({&sc, &model.head, &texels, &head, &scene, camera.get(), camera_rays,
-                    !camera_rays, cancel},
+        integrator({&sc, &model.head, &texels, &head, &scene, camera.get(), camera_rays, cancel},
                    progress) {}
 
   size_t bytes() const { return texels.bytes() + integrator.bytes(); }

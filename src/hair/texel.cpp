@@ -264,10 +264,50 @@ float DensityMap::lookup(float u, float v, float level) const {
   return f > 0 && l0 < max_level() ? a + f * (at(l0 + 1) - a) : a;
 }
 
+float HairEnds::alive(float u, float v, float t) const {
+  const float x = t - b * u - c * v;
+  if (x <= r0) return survival[0];
+  if (x > r1) return 0.0f;
+  const float f = (x - r0) / (r1 - r0) * 16.0f;  // r1 > r0 here
+  const int i = std::min(int(f), 15);
+  return survival[size_t(i)] + (f - float(i)) * (survival[size_t(i) + 1] - survival[size_t(i)]);
+}
+
+HairEnds HairEnds::fit(const std::vector<Vec3>& p) {
+  HairEnds e;
+  if (p.empty()) return e;
+  // Least squares t_end = a + b u + c v, by the normal equations about the means.
+  const double n = double(p.size());
+  glm::dvec3 mean(0);
+  for (const Vec3& q : p) mean += glm::dvec3(q) / n;
+  double suu = 0, suv = 0, svv = 0, sut = 0, svt = 0, stt = 0;
+  for (const Vec3& q : p) {
+    const glm::dvec3 d = glm::dvec3(q) - mean;
+    suu += d.x * d.x, suv += d.x * d.y, svv += d.y * d.y;
+    sut += d.x * d.z, svt += d.y * d.z, stt += d.z * d.z;
+  }
+  const double det = suu * svv - suv * suv;
+  if (stt > 1e-12 && det > 1e-9 * n * n) {
+    e.b = float((sut * svv - svt * suv) / det);
+    e.c = float((svt * suu - sut * suv) / det);
+  }
+  std::vector<float> r(p.size());
+  for (size_t i = 0; i < p.size(); ++i) r[i] = p[i].z - e.b * p[i].x - e.c * p[i].y;
+  std::sort(r.begin(), r.end());
+  e.r0 = r.front(), e.r1 = r.back();
+  for (int i = 0; i <= 16; ++i) {
+    // The fraction of residuals at or beyond the sample (the last one: the longest hairs).
+    const float x = e.r1 > e.r0 ? e.r0 + (e.r1 - e.r0) * float(i) / 16.0f : e.r0;
+    const auto first = std::lower_bound(r.begin(), r.end(), x - 1e-6f);
+    e.survival[size_t(i)] = float(r.end() - first) / float(r.size());
+  }
+  return e;
+}
+
 size_t TexelSet::bytes() const {
   size_t b = texels.size() * (sizeof(StraightTexel) + sizeof(Bounds3) + sizeof(float)) +
              hulls.size() * sizeof(hulls[0]) +
-             volumes.size() * (sizeof(CurlyVolume) + sizeof(survival[0]) + sizeof(Vec3));
+             volumes.size() * (sizeof(CurlyVolume) + sizeof(HairEnds) + sizeof(Vec3));
   for (const CurlyVolume& v : volumes)
     for (const BezierChain& e : v.edge) b += e.points.size() * sizeof(Vec3);
   for (const DensityMap& d : density)
@@ -289,10 +329,7 @@ TexelSet::FibreTerms TexelSet::fibre_terms(uint32_t k, const Vec3& uvs, Vec3* ta
   // cross-section may lean against the true tangent, and the area then vanishes.)
   const Vec3 Pu = vol.eval(1, uvs.y, t) - vol.eval(0, uvs.y, t);
   const Vec3 Pv = vol.eval(uvs.x, 1, t) - vol.eval(uvs.x, 0, t);
-  float st = std::clamp(t, 0.0f, 1.0f) * 16.0f;
-  int i = std::min(int(st), 15);
-  const auto& S = survival[vi];
-  float alive = S[size_t(i)] + (st - i) * (S[size_t(i) + 1] - S[size_t(i)]);
+  const float alive = vi < ends.size() ? ends[vi].alive(uvs.x, uvs.y, t) : 1.0f;
   float r = root_radius + (tip_radius - root_radius) * t;
   const float hairs = vi < volume_hairs.size() ? float(volume_hairs[vi]) : 0.0f;
   const float packed = hairs * alive * 4.0f * r * r;
@@ -341,8 +378,7 @@ TexelSet make_texel_set(const style::Styled& styled, const Strands& strands, con
     for (int s = m; s >= 1; s /= 2) d.levels.emplace_back(size_t(s) * s, 0.0f);
   }
   std::vector<uint32_t> count(nv, 0);
-  std::vector<std::array<uint32_t, 17>> reach(nv);
-  for (auto& r : reach) r.fill(0);
+  std::vector<std::vector<Vec3>> uv_end(nv);
   for (size_t h = 0; h < strands.size(); ++h) {
     uint32_t vi = strands.volume[h];
     if (vi >= nv) continue;
@@ -358,12 +394,11 @@ TexelSet make_texel_set(const style::Styled& styled, const Strands& strands, con
     g[size_t(y0 * m + x1)] += fx * (1 - fy) * w;
     g[size_t(y1 * m + x0)] += (1 - fx) * fy * w;
     g[size_t(y1 * m + x1)] += fx * fy * w;
-    float end = h < strands.t_end.size() ? strands.t_end[h] : 1.0f;
-    for (int i = 0; i <= 16; ++i)
-      if (end >= i / 16.0f - 1e-6f) ++reach[vi][size_t(i)];
+    const float end = h < strands.t_end.size() ? strands.t_end[h] : 1.0f;
+    uv_end[vi].push_back(Vec3(strands.uv[h], end));
   }
   ts.volume_hairs = count;
-  ts.survival.resize(nv);
+  ts.ends.resize(nv);
   ts.color.resize(nv, Vec3(-1));
   for (size_t vi = 0; vi < nv; ++vi) {
     DensityMap& d = ts.density[vi];
@@ -377,8 +412,7 @@ TexelSet make_texel_set(const style::Styled& styled, const Strands& strands, con
               (f[size_t(2 * y * 2 * s + 2 * x)] + f[size_t(2 * y * 2 * s + 2 * x + 1)] +
                f[size_t((2 * y + 1) * 2 * s + 2 * x)] + f[size_t((2 * y + 1) * 2 * s + 2 * x + 1)]);
     }
-    for (int i = 0; i <= 16; ++i)
-      ts.survival[vi][size_t(i)] = count[vi] ? float(reach[vi][size_t(i)]) / count[vi] : 0.0f;
+    ts.ends[vi] = HairEnds::fit(uv_end[vi]);
     if (vi < styled.volume_color.size()) ts.color[vi] = styled.volume_color[vi];
   }
   ts.bounds.resize(ts.texels.size());

@@ -70,6 +70,20 @@ struct DensityMap {
   int max_level() const { return int(levels.size()) - 1; }
 };
 
+/// Where a curly volume's hairs end: t_end ~ a + b u + c v, the least-squares plane
+/// through the hairs' ends (a cut is slanted across a volume: the fringe's angle cut
+/// ends the hairs of one side earlier), and the survival of the residuals t_end - b u -
+/// c v (the uneven tips), tabulated over their range [r0, r1].
+struct HairEnds {
+  float b = 0, c = 0;
+  float r0 = 1, r1 = 1;
+  std::array<float, 17> survival{};  ///< fraction of the residuals >= r0 + i (r1 - r0) / 16
+  /// The fraction of the hairs at (u, v) that reach t.
+  float alive(float u, float v, float t) const;
+  /// Fits the plane and the residuals' survival to the hairs' (u, v) and ends.
+  static HairEnds fit(const std::vector<Vec3>& uv_end);
+};
+
 struct TexelParams {
   float tolerance = 0.1f;      ///< straightness, relative to the cross-section (METHOD §5)
   int density_resolution = 8;  ///< M of the density maps (rounded up to a power of two)
@@ -85,10 +99,9 @@ struct TexelSet {
   /// than the box for the gather)
   std::vector<std::array<Vec4, 6>> hulls;
   std::vector<CurlyVolume> volumes;
-  std::vector<DensityMap> density;              ///< per volume
-  std::vector<std::array<float, 17>> survival;  ///< per volume: fraction of its hairs reaching
-                                                ///< t = i/16 (uneven tips)
-  std::vector<Vec3> color;                      ///< per volume albedo; negative: the material's
+  std::vector<DensityMap> density;  ///< per volume
+  std::vector<HairEnds> ends;       ///< per volume: which hairs reach t where
+  std::vector<Vec3> color;          ///< per volume albedo; negative: the material's
   float root_radius = 0, tip_radius = 0;
   size_t hairs = 0;
 

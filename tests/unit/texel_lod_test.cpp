@@ -79,9 +79,9 @@ TEST(TexelShadows, StrandsLitByTexelsMatchFibreShadows) {
 }
 
 // The same criterion for both texel modes on both paper styles. Measured (256 x 256,
-// 16 spp): default scene, texel-lit strands 5 tiles over 0.03 (worst 0.048), texels 22
-// (worst 0.088, lighter: the fringe's cut edge); long hair, texel-lit strands 1 (worst
-// 0.041), texels 21 (worst 0.073, darker: the neck between the hair curtains; it was
+// 16 spp): default scene, texel-lit strands 5 tiles over 0.03 (worst 0.048), texels 21
+// (worst 0.080, lighter: the fringe's cut edge); long hair, texel-lit strands 1 (worst
+// 0.041), texels 22 (worst 0.073, darker: the neck between the hair curtains; it was
 // 0.242 while the extinction came from the straight texel's cross-section). Asserted
 // per case, from those figures with a margin, so that a regression in either texel
 // mode fails: worst tile under 0.065 for texel-lit strands (the strands' own noise, see
@@ -91,7 +91,6 @@ TEST(TexelShadows, TilesAgreeWithFibreShadowedStrands) {
   const std::string long_hair = std::string(TRESSEL_SOURCE_DIR) + "/scenes/long_hair.json";
   for (const scene::Scene& base : {scene::default_scene(), scene::load_scene(long_hair)}) {
     scene::Scene sc = sized(base, 256, 16);
-    const bool is_long = base.source == long_hair;
     Image fibres = render(sc, scene::RenderMode::strands, scene::ShadowMethod::fibres);
     for (auto [mode, shadows] :
          {std::pair{scene::RenderMode::strands, scene::ShadowMethod::texels},

@@ -29,9 +29,7 @@ hair::TexelSet single_texel(const std::array<Vec3, 8>& c, float n, float r, int 
   d.size = m;
   for (int s = m; s >= 1; s /= 2) d.levels.emplace_back(size_t(s) * s, n);
   ts.density = {d};
-  std::array<float, 17> alive;
-  alive.fill(1.0f);
-  ts.survival = {alive};
+  ts.ends = {hair::HairEnds::fit({Vec3(0.5f, 0.5f, 1.0f)})};  // every hair reaches t = 1
   ts.color = {Vec3(-1)};
   ts.root_radius = ts.tip_radius = r;
   Bounds3 b;
@@ -287,8 +285,10 @@ TEST(Texel, DensityMapsKeepEveryHairAndLevelsKeepTheMean) {
       EXPECT_NEAR(mean, double(per_volume[v]), 1e-3 * (1 + per_volume[v]));
     }
     total += d.levels.back()[0];
-    EXPECT_FLOAT_EQ(ts.survival[v][0], per_volume[v] ? 1.0f : 0.0f);
-    EXPECT_LE(ts.survival[v][16], ts.survival[v][0]);
+    if (per_volume[v]) {
+      EXPECT_FLOAT_EQ(ts.ends[v].survival[0], 1.0f);
+      EXPECT_LE(ts.ends[v].survival[16], ts.ends[v].survival[0]);
+    }
   }
   EXPECT_NEAR(total, double(m.strands.size()), 1.0);
   // Every texel lies inside its box and has a positive width.

@@ -77,7 +77,7 @@ JSON
 # Interchange: export, then render the exported cyHair file as hair made elsewhere.
 echo '{ "hair": { "count": 2000 } }' >"$work/small.json"
 "$tressel" export "$work/small.json" -o "$work/h.hair" >/dev/null; check "export .hair" $?
-for ext in usda ply txt pbrt volumes.obj texels.obj; do
+for ext in usda ply txt pbrt volumes.obj texels.obj head.obj; do
   "$tressel" export "$work/small.json" -o "$work/h.$ext" >/dev/null && [ -s "$work/h.$ext" ]; check "export .$ext" $?
 done
 cat >"$work/fromfile.json" <<JSON

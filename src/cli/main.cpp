@@ -600,7 +600,8 @@ int cmd_info(const std::string& path, bool timing) {
 int cmd_export(const std::string& path, const std::string& out, int samples) {
   if (out.empty())
     throw InputError(
-        "export: give -o FILE (.hair, .usda, .ply, .txt, .pbrt, .volumes.obj, .texels.obj)");
+        "export: give -o FILE (.hair, .usda, .ply, .txt, .pbrt, .volumes.obj, .texels.obj, "
+        ".head.obj)");
   hair::Format format = hair::format_for(out);
   check_writable(out);
   scene::Scene sc = load(path);
@@ -614,7 +615,11 @@ int cmd_export(const std::string& path, const std::string& out, int samples) {
       model.styled.volumes.empty())
     throw InputError("export " + out +
                      ": the scene's hair comes from a file and has no curly volumes");
-  if (format == hair::Format::volumes_obj) {
+  if (format == hair::Format::head_obj) {
+    hair::write_mesh_obj(out, model.head);
+    std::printf("wrote %s: the head, %zu vertices, %zu triangles\n", out.c_str(),
+                model.head.positions.size(), model.head.triangles.size());
+  } else if (format == hair::Format::volumes_obj) {
     hair::write_volumes_obj(out, model.styled, samples);
     std::printf("wrote %s: %zu curly volumes\n", out.c_str(), model.styled.volumes.size());
   } else if (format == hair::Format::texels_obj) {
@@ -815,7 +820,8 @@ int main(int argc, char** argv) {
   auto* export_cmd =
       app.add_subcommand("export",
                          "Write the hair for other tools, chosen by extension: .hair (cyHair), "
-                         ".usda, .ply, .txt (Mitsuba 3), .pbrt, .volumes.obj, .texels.obj.");
+                         ".usda, .ply, .txt (Mitsuba 3), .pbrt, .volumes.obj, .texels.obj; or the "
+                         "head as placed, .head.obj.");
   export_cmd->add_option("scene", export_path, "Scene file; omitted: the built-in default")
       ->check(CLI::ExistingFile);
   export_cmd->add_option("-o,--output", export_out, "File to write")->required();

@@ -32,6 +32,7 @@ constexpr uint32_t kSegments = 1, kPoints = 2, kThickness = 4, kTransparency = 8
 Format format_for(const std::string& path) {
   if (ends_with(path, ".volumes.obj")) return Format::volumes_obj;
   if (ends_with(path, ".texels.obj")) return Format::texels_obj;
+  if (ends_with(path, ".head.obj")) return Format::head_obj;
   if (ends_with(path, ".hair")) return Format::cyhair;
   if (ends_with(path, ".usda")) return Format::usda;
   if (ends_with(path, ".ply")) return Format::ply;
@@ -40,7 +41,8 @@ Format format_for(const std::string& path) {
   throw InputError("export " + path +
                    ": unknown format; the extension must be one of .hair (cyHair), .usda (USD "
                    "BasisCurves), .ply, "
-                   ".txt (Mitsuba 3 curves), .pbrt (pbrt-v4 curves), .volumes.obj, .texels.obj");
+                   ".txt (Mitsuba 3 curves), .pbrt (pbrt-v4 curves), .volumes.obj, .texels.obj, "
+                   ".head.obj");
 }
 
 Polylines to_polylines(const Strands& s, int per_segment) {
@@ -141,9 +143,8 @@ Polylines read_cyhair(const std::string& path) {
   if (hairs > points)
     throw InputError(F + "counts do not match: " + std::to_string(hairs) + " hairs need at least " +
                      "as many points, the header says " + std::to_string(points));
-  if (!(flags & kThickness) &&
-      !(std::isfinite(p.default_thickness) && p.default_thickness > 0 &&
-        p.default_thickness <= kMaxCoordinate))
+  if (!(flags & kThickness) && !(std::isfinite(p.default_thickness) && p.default_thickness > 0 &&
+                                 p.default_thickness <= kMaxCoordinate))
     throw InputError(F + "offset 20: the default thickness (the file has no thickness array) " +
                      "must be in (0, " + num(kMaxCoordinate) + "] (got " +
                      num(p.default_thickness) + ")");
@@ -355,6 +356,27 @@ void write_volumes_obj(const std::string& path, const style::Styled& st, int ste
       size_t top = base + 4 * steps;
       out << "f " << top << " " << top + 1 << " " << top + 2 << " " << top + 3 << "\n";
       base += 4 * (steps + 1);
+    }
+  });
+}
+
+void write_mesh_obj(const std::string& path, const TriMesh& mesh) {
+  write_file_atomically(path, false, [&](std::ostream& out) {
+    out << "# Tressel head mesh as placed in the scene: " << mesh.positions.size() << " vertices, "
+        << mesh.triangles.size() << " triangles.\n";
+    for (const Vec3& p : mesh.positions)
+      out << "v " << num(p.x) << " " << num(p.y) << " " << num(p.z) << "\n";
+    const bool normals = mesh.normals.size() == mesh.positions.size();
+    if (normals)
+      for (const Vec3& n : mesh.normals)
+        out << "vn " << num(n.x) << " " << num(n.y) << " " << num(n.z) << "\n";
+    for (const auto& t : mesh.triangles) {
+      out << "f";
+      for (uint32_t i : t) {
+        out << " " << i + 1;
+        if (normals) out << "//" << i + 1;
+      }
+      out << "\n";
     }
   });
 }

@@ -13,7 +13,7 @@
 namespace tressel::hair {
 
 /// The formats `tressel export` writes, chosen by the output's extension.
-enum class Format { cyhair, usda, ply, mitsuba, pbrt, volumes_obj, texels_obj };
+enum class Format { cyhair, usda, ply, mitsuba, pbrt, volumes_obj, texels_obj, head_obj };
 
 /// The format for a path: .hair, .usda, .ply, .txt (Mitsuba 3 curve text),
 /// .pbrt, .volumes.obj (curly volumes), .texels.obj (straight texels). Throws
@@ -54,5 +54,9 @@ void write_strands(const std::string& path, Format format, const Strands& s, int
 void write_volumes_obj(const std::string& path, const style::Styled& styled, int steps);
 
 void write_texels_obj(const std::string& path, const std::vector<StraightTexel>& texels);
+
+/// The head mesh as the scene places it (`.head.obj`): positions, normals and
+/// triangles, for another renderer to draw the same head (tools/peer-bench).
+void write_mesh_obj(const std::string& path, const TriMesh& mesh);
 
 }  // namespace tressel::hair

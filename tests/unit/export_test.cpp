@@ -11,6 +11,7 @@
 
 #include "core/error.h"
 #include "core/rng.h"
+#include "head/head.h"
 #include "scene/model.h"
 
 using namespace tressel;
@@ -305,4 +306,25 @@ TEST(Export, VolumesAndTexelsAsObj) {
       EXPECT_EQ(t.t0, texels[i - 1].t1);
     EXPECT_LT(glm::length(t.corners[4] - st.volumes[t.volume].edge[0].eval(t.t1)), 1e-6f);
   }
+}
+
+TEST(Export, HeadObjIsTheMeshAsPlaced) {
+  const TriMesh& head = model().head;
+  const std::string path = tmp("placed.head.obj").string();
+  EXPECT_EQ(hair::format_for(path), hair::Format::head_obj);
+  hair::write_mesh_obj(path, head);
+  // Read back with no transform: the same vertices (to the printed precision), triangles
+  // and normals.
+  TriMesh back = head::load_obj(path);
+  ASSERT_EQ(back.positions.size(), head.positions.size());
+  ASSERT_EQ(back.triangles.size(), head.triangles.size());
+  float worst = 0;
+  for (size_t i = 0; i < head.positions.size(); ++i)
+    worst = std::max(worst, glm::length(back.positions[i] - head.positions[i]));
+  EXPECT_LT(worst, 1e-5f);
+  for (size_t i = 0; i < head.triangles.size(); ++i)
+    ASSERT_EQ(back.triangles[i], head.triangles[i]);
+  ASSERT_EQ(back.normals.size(), head.normals.size());
+  for (size_t i = 0; i < head.normals.size(); i += 97)
+    EXPECT_GT(glm::dot(back.normals[i], head.normals[i]), 0.9999f);
 }

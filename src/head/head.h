@@ -38,6 +38,17 @@ void check_obj_text(const std::string& path, const std::string& text);
 /// InputError with "file:line:col: reason"; a vertex that `xf` moves beyond
 /// kMaxCoordinate is an error too.
 TriMesh load_obj(const std::string& path, const MeshTransform& xf = {});
+/// The same from the OBJ's text; `name` stands for the file in messages.
+TriMesh load_obj_text(const std::string& text, const std::string& name,
+                      const MeshTransform& xf = {});
+
+/// The Lee Perry-Smith head scan built into the binary (head.source "scan"; the file
+/// is data/heads/lee_perry_smith.obj, CC-BY 3.0): its OBJ text, and the mesh placed
+/// where the scalp expects a head (as scenes/short_hair_scanned.json places the file),
+/// then moved by `xf`.
+constexpr const char* kScanName = "<built-in scan lee_perry_smith.obj>";
+const std::string& scan_obj_text();
+TriMesh load_scan(const MeshTransform& xf = {});
 
 /// Applies `xf` to the mesh's positions and recomputes its normals. A vertex
 /// moved beyond kMaxCoordinate throws InputError "path: vertex N (x y z) lies

@@ -108,7 +108,10 @@ void check_obj_text(const std::string& path, const std::string& text) {
 }
 
 TriMesh load_obj(const std::string& path, const MeshTransform& xf) {
-  const std::string text = read_input_file(path, "OBJ file");
+  return load_obj_text(read_input_file(path, "OBJ file"), path, xf);
+}
+
+TriMesh load_obj_text(const std::string& text, const std::string& path, const MeshTransform& xf) {
   check_obj_text(path, text);
   tinyobj::ObjReaderConfig config;
   config.triangulate = true;

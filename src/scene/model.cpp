@@ -55,6 +55,8 @@ Model build_model(const Scene& scene, accel::Device& device, Stage stage,
   auto t0 = std::chrono::steady_clock::now();
   if (scene.head.source == HeadSource::procedural) {
     m.head = head::make_procedural_head({scene.head.resolution});
+  } else if (scene.head.source == HeadSource::scan) {
+    m.head = head::load_scan(scene.head.transform);
   } else if (scene.head.fit) {
     const std::string path = resolve_path(scene, scene.head.path);
     m.head = head::load_obj(path);

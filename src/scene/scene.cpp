@@ -30,7 +30,7 @@ const std::vector<std::string>& render_mode_names() {
 }
 
 const std::vector<std::string>& head_source_names() {
-  static const std::vector<std::string> names{"procedural", "obj"};
+  static const std::vector<std::string> names{"procedural", "obj", "scan"};
   return names;
 }
 
@@ -53,11 +53,16 @@ const std::string& default_scene_json() {
     { "type": "directional", "direction": [0.8, 0.2, 0.3], "color": [0.55, 0.65, 0.85], "intensity": 0.2, "shadows": false },
     { "type": "point", "position": [1.5, 3.0, -6.0], "color": [1.0, 0.9, 0.8], "intensity": 5.0, "shadows": false }
   ],
-  // "source": "obj" reads "path" (relative to this file), placed by "transform":
-  // { "scale", "rotation_deg", "translation" }, or found by "fit": "auto" or
-  // { "up": "+Z", "forward": "-Y", "units_per_scene_unit": 10 } (a mesh in centimetres
-  // with Z up, the face toward -Y); `tressel info` prints the transform the fit found
-  "head": { "source": "procedural", "resolution": 128 },
+  // "scan": the Lee Perry-Smith head scan built into Tressel ("Infinite, 3D Head Scan"
+  // by Lee Perry-Smith, CC-BY 3.0, www.triplegangers.com; data/heads/), placed on the
+  // scalp sphere, then moved by "transform". "procedural": the built-in procedural head
+  // ({ "source": "procedural", "resolution": 128 }). "obj" reads "path" (relative to
+  // this file), placed by "transform": { "scale", "rotation_deg", "translation" }, or
+  // found by "fit": "auto" or { "up": "+Z", "forward": "-Y", "units_per_scene_unit": 10 }
+  // (a mesh in centimetres with Z up, the face toward -Y); `tressel info` prints the
+  // transform the fit found
+  "head": { "source": "scan",
+            "transform": { "scale": 1.0, "rotation_deg": [0.0, 0.0, 0.0], "translation": [0.0, 0.0, 0.0] } },
   "scalp": {
     "subdivisions": 20,
     "center": [0.0, 0.0, 0.0],
@@ -67,12 +72,13 @@ const std::string& default_scene_json() {
     // or a list: [ { "name": "top", "rects": [ { "face": "+Y", "i": [0, 9], "j": [0, 19] } ] } ]
     "groups": "default",
     // "obj": "scalp.obj" reads vertices and groups written by `tressel scalp` (and edited)
+    // NoHair at the scan's ears (the procedural head's: [+-0.99, 0.02, -0.11], radius 0.22)
     "no_hair": { "vertices": [], "groups": [],
-                 "spheres": [ { "center": [0.99, 0.02, -0.11], "radius": 0.22 },
-                              { "center": [-0.99, 0.02, -0.11], "radius": 0.22 } ] },
+                 "spheres": [ { "center": [0.66, -0.1, -0.1], "radius": 0.22 },
+                              { "center": [-0.66, -0.1, -0.1], "radius": 0.22 } ] },
     "max_aspect": 8.0
   },
-  // The paper's short hairstyle (Fig. 4-5), as scenes/short_hair.json.
+  // The paper's short hairstyle (Fig. 4-5), as scenes/short_hair_scanned.json.
   "style": {
     "clearance": 0.03,
     "groups": {
@@ -308,21 +314,25 @@ void read_head_fit(ReadContext& ctx, const json& j, std::optional<head::FitParam
   fit = p;
 }
 
+void read_head_transform(ReadContext& ctx, ObjectReader& r, head::MeshTransform& xf) {
+  ObjectReader t(ctx, r.take("transform"), "/head/transform");
+  t.number("scale", xf.scale, 0.0f, 1e6f, true);
+  t.vec3("rotation_deg", xf.rotation_deg, -360.0f, 360.0f);
+  t.vec3("translation", xf.translation);
+}
+
 void read_head(ReadContext& ctx, const json* j, Head& h) {
   ObjectReader r(ctx, j, "/head");
   r.enumeration("source", h.source, head_source_names());
   if (h.source == HeadSource::procedural) {
     r.integer("resolution", h.resolution, 8, 2048);
+  } else if (h.source == HeadSource::scan) {
+    read_head_transform(ctx, r, h.transform);
   } else {
     r.string("path", h.path);
     if (r.ok() && h.path.empty())
       ctx.problem("/head/path", "is required when /head/source is \"obj\"");
-    {
-      ObjectReader t(ctx, r.take("transform"), "/head/transform");
-      t.number("scale", h.transform.scale, 0.0f, 1e6f, true);
-      t.vec3("rotation_deg", h.transform.rotation_deg, -360.0f, 360.0f);
-      t.vec3("translation", h.transform.translation);
-    }
+    read_head_transform(ctx, r, h.transform);
     if (const json* f = r.take("fit")) read_head_fit(ctx, *f, h.fit);
     const head::MeshTransform& xf = h.transform;
     if (h.fit && (xf.scale != 1 || xf.rotation_deg != Vec3(0) || xf.translation != Vec3(0)))

@@ -79,14 +79,14 @@ struct Material {
   Skin skin;
 };
 
-enum class HeadSource { procedural, obj };
+enum class HeadSource { procedural, obj, scan };
 const std::vector<std::string>& head_source_names();
 
 struct Head {
-  HeadSource source = HeadSource::procedural;
-  int resolution = 128;           ///< procedural only
-  std::string path;               ///< obj only; relative to the scene file
-  head::MeshTransform transform;  ///< obj only
+  HeadSource source = HeadSource::scan;  ///< scan: the built-in Lee Perry-Smith scan
+  int resolution = 128;                  ///< procedural only
+  std::string path;                      ///< obj only; relative to the scene file
+  head::MeshTransform transform;         ///< obj and scan (for scan: after its own placement)
   /// obj only: find the transform instead (head::fit_head); absent: use `transform`
   std::optional<head::FitParams> fit;
 };

@@ -19,8 +19,12 @@ scene::Model model_of(const scene::Scene& sc) {
 }
 
 /// The default scene with no style operations: plain group interpolation.
+// The procedural head: these tests measure regions of its known geometry (the face box).
 scene::Scene plain() {
   scene::Scene sc = scene::default_scene();
+  sc.head.source = scene::HeadSource::procedural;
+  sc.scalp.no_hair.spheres = {{Vec3(0.99f, 0.02f, -0.11f), 0.22f},
+                              {Vec3(-0.99f, 0.02f, -0.11f), 0.22f}};
   sc.style.whorls.clear();
   sc.style.partings.clear();
   sc.style.lifts.clear();

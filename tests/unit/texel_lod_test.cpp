@@ -46,14 +46,14 @@ image::TileComparison tiles(const Image& a, const Image& b) {
 // The target is 0.03 for every 32 x 32 tile at 1024 x 1024 after a 6 px blur; here it
 // is scaled to 256 x 256 (1.5 px blur, 8 px tiles). A tile then holds 64 pixels, not
 // 1,024, and the strands' own sampling noise shows: the same strands with another seed
-// have 17 of 1,024 tiles over 0.03 (worst 0.054), so "no tile over 0.03" cannot be
-// asserted at this size. Measured at 256 x 256, 16 spp: texel-lit strands 5 tiles over
-// 0.03, worst 0.048, within the strands' own noise (before the extinction was taken
-// from the curly volume's own cross-section and the strand's own volume counted: 22,
-// worst 0.117); without any hair shadow 151 tiles, worst 0.368. Asserted: worst tile
-// under 0.065 (the other seed's worst plus a fifth), at most 1% of the tiles over 0.03,
-// the mean colour within 3%, and the hair shadow present (shadows off must differ far
-// more).
+// have 6 of 1,024 tiles over 0.03 (worst 0.071), so "no tile over 0.03" cannot be
+// asserted at this size. Measured at 256 x 256, 16 spp, on the default scene (the
+// scan): texel-lit strands 5 tiles over 0.03, worst 0.059, within the strands' own
+// noise (on the procedural head before the extinction was taken from the curly
+// volume's own cross-section and the strand's own volume counted: 22, worst 0.117);
+// without any hair shadow 158 tiles, worst 0.84. Asserted: worst tile under 0.08 (the
+// other seed's worst plus an eighth), at most 1% of the tiles over 0.03, the mean
+// colour within 3%, and the hair shadow present (shadows off must differ far more).
 TEST(TexelShadows, StrandsLitByTexelsMatchFibreShadows) {
   scene::Scene sc = sized(scene::default_scene(), 256, 16);
   Image fibres = render(sc, scene::RenderMode::strands, scene::ShadowMethod::fibres);
@@ -70,7 +70,7 @@ TEST(TexelShadows, StrandsLitByTexelsMatchFibreShadows) {
       "texel-lit vs fibre-lit strands: %d of %d tiles over 0.03, worst %.4f; another "
       "seed: %d, worst %.4f; no shadows: %d, worst %.4f\n",
       t.over, t.tiles, t.worst, noise.over, noise.worst, off.over, off.worst);
-  EXPECT_LT(t.worst, 0.065);
+  EXPECT_LT(t.worst, 0.08);
   EXPECT_LE(t.over, t.tiles / 100);
   for (int c = 0; c < 3; ++c) EXPECT_NEAR(mean(texels, c), mean(fibres, c), 0.03 * mean(fibres, c));
   // The shadows are there: without them the image is clearly brighter.
@@ -78,15 +78,15 @@ TEST(TexelShadows, StrandsLitByTexelsMatchFibreShadows) {
   EXPECT_GT(mean(no_shadows, 0), 1.05 * mean(texels, 0));
 }
 
-// The same criterion for both texel modes on both paper styles. Measured (256 x 256,
-// 16 spp): default scene, texel-lit strands 5 tiles over 0.03 (worst 0.048), texels 21
-// (worst 0.080, lighter: the fringe's cut edge); long hair, texel-lit strands 1 (worst
-// 0.041), texels 22 (worst 0.073, darker: the neck between the hair curtains; it was
-// 0.242 while the extinction came from the straight texel's cross-section). Asserted
-// per case, from those figures with a margin, so that a regression in either texel
-// mode fails: worst tile under 0.065 for texel-lit strands (the strands' own noise, see
-// above) and 0.11 for texels; at most 1% of the tiles over 0.03 for texel-lit strands
-// and 3% for texels.
+// The same criterion for both texel modes on the default scene (the short style on the
+// scan) and the long style (procedural head). Measured (256 x 256, 16 spp): default,
+// texel-lit strands 5 tiles over 0.03 (worst 0.059), texels 22 (worst 0.077); long hair,
+// texel-lit strands 1 (worst 0.041), texels 22 (worst 0.073, darker: the neck between
+// the hair curtains; it was 0.242 while the extinction came from the straight texel's
+// cross-section). Asserted per case, from those figures with a margin, so that a
+// regression in either texel mode fails: worst tile under 0.08 for texel-lit strands
+// (the strands' own noise, see above) and 0.11 for texels; at most 1% of the tiles over
+// 0.03 for texel-lit strands and 3% for texels.
 TEST(TexelShadows, TilesAgreeWithFibreShadowedStrands) {
   const std::string long_hair = std::string(TRESSEL_SOURCE_DIR) + "/scenes/long_hair.json";
   for (const scene::Scene& base : {scene::default_scene(), scene::load_scene(long_hair)}) {
@@ -101,7 +101,7 @@ TEST(TexelShadows, TilesAgreeWithFibreShadowedStrands) {
       std::printf("%s, %s: %d of %d tiles over 0.03, worst %.4f (%+.4f) at (%d, %d)\n",
                   sc.source.c_str(), texels ? "texels" : "texel-lit strands", t.over, t.tiles,
                   t.worst, t.worst_signed, t.worst_x, t.worst_y);
-      EXPECT_LT(t.worst, texels ? 0.11 : 0.065) << sc.source;
+      EXPECT_LT(t.worst, texels ? 0.11 : 0.08) << sc.source;
       EXPECT_LE(t.over, (texels ? 3 : 1) * t.tiles / 100) << sc.source;
     }
   }

@@ -1,9 +1,12 @@
 // tools/bench: modeling time of the issue-18 cases, each phase's median of
 // several runs (head, scalp, every style phase, hair) and the total's median.
-// Cases: the default scene; 1,000,000 hairs; a 2-million-triangle head (a
-// 1000 x 1000 UV sphere OBJ whose pole rows repeat one point, written to a
-// temporary file, 300 hairs); scalp.subdivisions 256 (300 hairs).
-// Usage: tressel_model_bench [runs=5] [case...]   (cases: default hairs1m sphere2m sub256)
+// Cases: the default scene (the short style on the built-in scan); `procedural`, the
+// same style on the procedural head (the default before issue 15, which issue 18's
+// figures measured), and on that head: 1,000,000 hairs; scalp.subdivisions 256 (300
+// hairs); and a 2-million-triangle head (a 1000 x 1000 UV sphere OBJ whose pole rows
+// repeat one point, written to a temporary file, 300 hairs).
+// Usage: tressel_model_bench [runs=5] [case...]
+//        (cases: default procedural hairs1m sphere2m sub256)
 #include <unistd.h>
 
 #include <chrono>
@@ -49,6 +52,11 @@ void write_uv_sphere(const std::string& path, int n) {
 
 scene::Scene make_case(const std::string& name, const std::string& sphere_path) {
   scene::Scene sc = scene::default_scene();
+  if (name == "default") return sc;
+  // The procedural head with its NoHair spheres at the ears (scenes/short_hair.json).
+  sc.head.source = scene::HeadSource::procedural;
+  sc.scalp.no_hair.spheres = {{Vec3(0.99f, 0.02f, -0.11f), 0.22f},
+                              {Vec3(-0.99f, 0.02f, -0.11f), 0.22f}};
   if (name == "hairs1m") {
     sc.hair.count = 1000000;
   } else if (name == "sphere2m") {
@@ -58,8 +66,9 @@ scene::Scene make_case(const std::string& name, const std::string& sphere_path) 
   } else if (name == "sub256") {
     sc.scalp.subdivisions = 256;
     sc.hair.count = 300;
-  } else if (name != "default") {
-    std::fprintf(stderr, "unknown case %s (default, hairs1m, sphere2m, sub256)\n", name.c_str());
+  } else if (name != "procedural") {
+    std::fprintf(stderr, "unknown case %s (default, procedural, hairs1m, sphere2m, sub256)\n",
+                 name.c_str());
     std::exit(2);
   }
   return sc;
@@ -70,12 +79,14 @@ scene::Scene make_case(const std::string& name, const std::string& sphere_path) 
 int main(int argc, char** argv) {
   int runs = argc > 1 ? std::atoi(argv[1]) : 5;
   if (runs < 1) {
-    std::fprintf(stderr, "usage: tressel_model_bench [runs>=1] [default|hairs1m|sphere2m|sub256...]\n");
+    std::fprintf(stderr,
+                 "usage: tressel_model_bench [runs>=1] "
+                 "[default|procedural|hairs1m|sphere2m|sub256...]\n");
     return 2;
   }
   std::vector<std::string> cases;
   for (int k = 2; k < argc; ++k) cases.push_back(argv[k]);
-  if (cases.empty()) cases = {"default", "hairs1m", "sphere2m", "sub256"};
+  if (cases.empty()) cases = {"default", "procedural", "hairs1m", "sphere2m", "sub256"};
   std::string sphere = "/tmp/tressel_model_bench_sphere_" + std::to_string(getpid()) + ".obj";
   for (const std::string& c : cases)
     if (c == "sphere2m") {

@@ -81,9 +81,9 @@ TEST(TexelShadows, StrandsLitByTexelsMatchFibreShadows) {
 // The same criterion for both texel modes on the default scene (the short style on the
 // scan) and the long style (procedural head). Measured (256 x 256, 16 spp): default,
 // texel-lit strands 5 tiles over 0.03 (worst 0.059), texels 22 (worst 0.077); long hair,
-// texel-lit strands 1 (worst 0.039), texels 23 (worst 0.074, darker: the neck between
-// the hair curtains; it was 0.242 while the extinction came from the straight texel's
-// cross-section). Asserted per case, from those figures with a margin, so that a
+// texel-lit strands 1 (worst 0.040), texels 19 (worst 0.095, lighter, where the neck
+// shows between the hair curtains; the neck's worst was 0.242, darker, while the
+// extinction came from the straight texel's cross-section). Asserted per case, from those figures with a margin, so that a
 // regression in either texel mode fails: worst tile under 0.08 for texel-lit strands
 // (the strands' own noise, see above) and 0.11 for texels; at most 1% of the tiles over
 // 0.03 for texel-lit strands and 3% for texels.

@@ -41,6 +41,160 @@ std::vector<uint32_t> allocate_by_area(const std::vector<float>& area, int count
   return n;
 }
 
+namespace {
+
+float smoothstep01(float x) {
+  x = std::clamp(x, 0.0f, 1.0f);
+  return x * x * (3 - 2 * x);
+}
+float smoothstep01_derivative(float x) {
+  return x <= 0 || x >= 1 ? 0.0f : 6 * x * (1 - x);
+}
+
+/// A point of a curled hair: its (u, v) and world position with their derivatives
+/// with respect to the volume parameter t.
+struct CurlKnot {
+  Vec2 uv;
+  Vec3 p, dp;
+};
+
+/// The curled hair at volume parameter t, with arc length `length` from the root
+/// along the un-curled hair and `speed` = d length / dt there.
+CurlKnot curl_knot(const CurlyVolume& vol, Vec2 uv0, float t, float length, float speed,
+                   const style::Curl& curl, const style::Frizz& frizz, float phase,
+                   const std::vector<Vec2>& frizz_knots, float total) {
+  const CurlOffset o = curl_offset(curl, frizz, phase, frizz_knots, length, total);
+  const Vec2 uv = uv0 + o.d, duv = o.dd * speed;
+  const float u = uv.x, v = uv.y;
+  const std::array<float, 4> w = bilinear_weights(u, v);
+  const std::array<float, 4> wu{-(1 - v), 1 - v, -v, v}, wv{-(1 - u), -u, 1 - u, u};
+  CurlKnot k{uv, Vec3(0), Vec3(0)};
+  for (size_t e = 0; e < 4; ++e) {
+    const Vec3 p = vol.edge[e].eval(t), dp = vol.edge[e].derivative(t);
+    k.p += w[e] * p;
+    k.dp += w[e] * dp + (wu[e] * duv.x + wv[e] * duv.y) * p;
+  }
+  return k;
+}
+
+/// Arc length of `c` over chain parameters [a, b] (4-point Gauss-Legendre).
+float arc_length(const BezierChain& c, float a, float b) {
+  static const float x[4] = {-0.8611363116f, -0.3399810436f, 0.3399810436f, 0.8611363116f};
+  static const float w[4] = {0.3478548451f, 0.6521451549f, 0.6521451549f, 0.3478548451f};
+  const float m = 0.5f * (a + b), h = 0.5f * (b - a);
+  float sum = 0;
+  for (int i = 0; i < 4; ++i) sum += w[i] * glm::length(c.derivative(m + h * x[i]));
+  return sum * h;
+}
+
+/// The number of Bézier pieces a curled hair gets: kCurlPiecesPerTurn per turn on its
+/// longest segment (and 3 per frizz knot), for each of its segments, bounded by
+/// kMaxCurlSegments.
+int curl_pieces(const BezierChain& c, const style::Curl& curl, const style::Frizz& frizz) {
+  float longest = 0;
+  for (int i = 0; i < c.segments(); ++i) longest = std::max(longest, c.segment(i).length());
+  float per = 1;
+  if (curl.active()) per += kCurlPiecesPerTurn * curl.frequency * longest;
+  if (frizz.active()) per += 3 * frizz.frequency * longest;
+  const float n = std::min(float(kMaxCurlSegments), std::ceil(per) * float(c.segments()));
+  return std::max(1, int(n));
+}
+
+/// Appends hair (vi, k) curled: exact cubic Hermite pieces uniform in t over [0, t_end].
+void add_curled(Strands& s, const CurlyVolume& vol, Vec2 uv0, float t_end, const style::Curl& curl,
+                const style::Frizz& frizz, uint64_t seed, size_t vi, uint32_t k) {
+  const BezierChain base = vol.hair(uv0.x, uv0.y);
+  const float total = std::max(base.length(), 1e-12f);
+  // Phase: the volume's, spread per hair; frizz: seeded control values in the unit disc.
+  Rng vrng(seed, 0x6375726cull /* "curl" */, vi, ~0ull);
+  Rng hrng(seed, 0x6375726cull, vi, k);
+  const float phase = 2 * kPi * (vrng.uniform() + curl.phase_spread * hrng.uniform());
+  std::vector<Vec2> knots;
+  if (frizz.active()) {
+    Rng frng(seed, 0x6672697aull /* "friz" */, vi, k);
+    const int n = std::max(1, int(std::ceil(frizz.frequency * total)));
+    for (int i = 0; i < n + 3; ++i) {
+      const float r = std::sqrt(frng.uniform()), a = 2 * kPi * frng.uniform();
+      knots.push_back(r * Vec2(std::cos(a), std::sin(a)));
+    }
+  }
+  const int n = curl_pieces(base, curl, frizz);
+  const float h = t_end / float(n);
+  float length = 0;
+  CurlKnot prev{};
+  for (int j = 0; j <= n; ++j) {
+    const float t = j == n ? t_end : h * float(j);
+    if (j > 0) length += arc_length(base, h * float(j - 1), t);
+    const float speed = glm::length(base.derivative(t));
+    const CurlKnot kn = curl_knot(vol, uv0, t, length, speed, curl, frizz, phase, knots, total);
+    if (j > 0) {
+      s.points.push_back(prev.p + (h / 3) * prev.dp);
+      s.points.push_back(kn.p - (h / 3) * kn.dp);
+    }
+    s.points.push_back(kn.p);
+    s.knot_uv.push_back(kn.uv);
+    prev = kn;
+  }
+}
+
+}  // namespace
+
+CurlOffset curl_offset(const style::Curl& curl, const style::Frizz& frizz, float phase,
+                       const std::vector<Vec2>& frizz_knots, float length, float total) {
+  CurlOffset o;
+  const float s = length / total;
+  if (curl.active()) {
+    const float x = curl.ramp > 0 ? s / curl.ramp : 1.0f;
+    const float a = curl.amplitude * smoothstep01(x);
+    const float da =
+        curl.ramp > 0 ? curl.amplitude * smoothstep01_derivative(x) / (curl.ramp * total) : 0.0f;
+    const float w = 2 * kPi * curl.frequency;
+    const float th = w * length + phase;
+    const Vec2 dir(std::cos(th), std::sin(th)), perp(-dir.y, dir.x);
+    o.d += a * dir;
+    o.dd += da * dir + a * w * perp;
+  }
+  if (frizz.active() && frizz_knots.size() >= 4) {
+    const int n = int(frizz_knots.size()) - 3;
+    const float x = std::clamp(s, 0.0f, 1.0f) * float(n);
+    const int i = std::min(int(x), n - 1);
+    const float tau = x - float(i), m = 1 - tau;
+    // Uniform cubic B-spline (C2; inside the control values' convex hull).
+    const float b[4] = {m * m * m / 6, (3 * tau * tau * tau - 6 * tau * tau + 4) / 6,
+                        (-3 * tau * tau * tau + 3 * tau * tau + 3 * tau + 1) / 6,
+                        tau * tau * tau / 6};
+    const float db[4] = {-m * m / 2, 1.5f * tau * tau - 2 * tau, -1.5f * tau * tau + tau + 0.5f,
+                         tau * tau / 2};
+    Vec2 B(0), dB(0);
+    for (int j = 0; j < 4; ++j) {
+      B += b[j] * frizz_knots[size_t(i + j)];
+      dB += db[j] * frizz_knots[size_t(i + j)];
+    }
+    const float sc = std::clamp(s, 0.0f, 1.0f);
+    o.d += frizz.amount * sc * B;
+    o.dd += frizz.amount * (B + sc * float(n) * dB) / total;
+  }
+  return o;
+}
+
+float Strands::volume_t(size_t h, float c) const {
+  const uint32_t n = (offset[h + 1] - offset[h] - 1) / 3;
+  if (is_curled(h)) return std::clamp(c / float(n), 0.0f, 1.0f) * t_end[h];
+  const uint32_t sg = std::min(uint32_t(std::max(c, 0.0f)), n - 1);
+  const float w = c - float(sg), end = t_end[h] * float(n);
+  const float len = sg + 1 == n ? end - float(sg) : 1.0f;
+  return (float(sg) + w * len) / float(n);
+}
+
+Vec2 Strands::uv_at(size_t h, float c) const {
+  if (!is_curled(h)) return uv[h];
+  const uint32_t n = (offset[h + 1] - offset[h] - 1) / 3;
+  c = std::clamp(c, 0.0f, float(n));
+  const uint32_t i = std::min(uint32_t(c), n - 1);
+  const Vec2* k = &knot_uv[knot_first(h) + i];
+  return glm::mix(k[0], k[1], c - float(i));
+}
+
 Strands make_strands(const style::Styled& styled, const HairParams& params, uint64_t seed,
                      float tip) {
   Strands s;
@@ -48,31 +202,53 @@ Strands make_strands(const style::Styled& styled, const HairParams& params, uint
   for (size_t v = 0; v < weight.size() && v < styled.volume_density.size(); ++v)
     weight[v] *= styled.volume_density[v];
   auto per_volume = allocate_by_area(weight, params.count);
+  auto curl_of = [&](size_t vi) {
+    return vi < styled.volume_curl.size() ? styled.volume_curl[vi] : style::Curl{};
+  };
+  auto frizz_of = [&](size_t vi) {
+    return vi < styled.volume_frizz.size() ? styled.volume_frizz[vi] : style::Frizz{};
+  };
+  bool any_curl = false;
+  for (size_t vi = 0; vi < styled.volumes.size(); ++vi)
+    any_curl |= per_volume[vi] > 0 && (curl_of(vi).active() || frizz_of(vi).active());
   // R2 sequence (Roberts 2018): the plastic-number lattice, well spread in 2D.
   const double g = 1.32471795724474602596;
   const double a1 = 1.0 / g, a2 = 1.0 / (g * g);
   for (size_t vi = 0; vi < styled.volumes.size(); ++vi) {
     const CurlyVolume& vol = styled.volumes[vi];
+    const style::Curl curl = curl_of(vi);
+    const style::Frizz frizz = frizz_of(vi);
+    const bool curled = curl.active() || frizz.active();
     Rng rng(seed, 0x68616972ull /* "hair" */, vi);
     double su = rng.uniform(), sv = rng.uniform();
     for (uint32_t k = 0; k < per_volume[vi]; ++k) {
       float u = float(std::fmod(su + a1 * (k + 1), 1.0)),
             v = float(std::fmod(sv + a2 * (k + 1), 1.0));
-      BezierChain c = vol.hair(u, v);
-      const size_t np = c.points.size();
+      const size_t first = s.points.size();
       float t_end = 1.0f;
-      if (tip > 0) {
-        // Uneven tips (METHOD §4): each hair ends a seeded fraction of its last
-        // segment early, its end point slid back along the curve, so the hair
-        // stays exactly on its volume's curve and keeps its clearance.
-        Rng trng(seed, 0x746970ull /* "tip" */, vi, k);
-        t_end = 1.0f - tip * trng.uniform() / float(c.segments());
-        c = style::cut_chain(c, t_end);
+      if (curled) {
+        if (tip > 0) {
+          Rng trng(seed, 0x746970ull /* "tip" */, vi, k);
+          t_end = 1.0f - tip * trng.uniform() / float(vol.segments());
+        }
+        add_curled(s, vol, Vec2(u, v), t_end, curl, frizz, seed, vi, k);
+      } else {
+        BezierChain c = vol.hair(u, v);
+        if (tip > 0) {
+          // Uneven tips (METHOD §4): each hair ends a seeded fraction of its last
+          // segment early, its end point slid back along the curve, so the hair
+          // stays exactly on its volume's curve and keeps its clearance.
+          Rng trng(seed, 0x746970ull /* "tip" */, vi, k);
+          t_end = 1.0f - tip * trng.uniform() / float(c.segments());
+          c = style::cut_chain(c, t_end);
+        }
+        s.points.insert(s.points.end(), c.points.begin(), c.points.end());
+        if (any_curl) s.knot_uv.insert(s.knot_uv.end(), size_t(c.segments() + 1), Vec2(u, v));
       }
+      const size_t np = s.points.size() - first;
       for (size_t i = 0; i < np; ++i) {
         float t =
             float(i) / float(np - 1);  // control points are equally spaced in the chain parameter
-        s.points.push_back(c.points[i]);
         // A radius linear in t is exact as Bézier control radii at t = i/(3n).
         s.radius.push_back(params.root_radius + (params.tip_radius - params.root_radius) * t);
       }
@@ -80,6 +256,7 @@ Strands make_strands(const style::Styled& styled, const HairParams& params, uint
       s.volume.push_back(uint32_t(vi));
       s.uv.push_back(Vec2(u, v));
       s.t_end.push_back(t_end);
+      if (any_curl) s.curled.push_back(curled ? 1 : 0);
       s.color.push_back(vi < styled.volume_color.size() ? styled.volume_color[vi] : Vec3(-1));
     }
   }

@@ -27,11 +27,41 @@ struct Strands {
   std::vector<Vec2> uv;             ///< per hair: its (u, v) in that volume
   std::vector<Vec3> color;          ///< per hair; negative: the material's colour
   std::vector<float> t_end;         ///< per hair: the volume parameter t where it ends (1 uncut)
+  /// Empty unless some hair curls or frizzes (style::Curl, style::Frizz). Then, per
+  /// hair, 1 if it does: its segments are uniform in t over [0, t_end] (otherwise
+  /// segment s of n covers [s/n, (s+1)/n], the last one ending at t_end).
+  std::vector<uint8_t> curled;
+  /// Empty unless some hair curls or frizzes. Then per hair its (u, v) in the volume
+  /// at each knot of its chain (segments() + 1 of them, from knot_first(h)).
+  std::vector<Vec2> knot_uv;
 
   size_t size() const { return volume.size(); }
   size_t segments() const;
   BezierChain chain(size_t h) const;
+  bool is_curled(size_t h) const { return h < curled.size() && curled[h]; }
+  size_t knot_first(size_t h) const { return (offset[h] + 2 * h) / 3; }
+  /// The volume parameter t at chain position c of hair h, c in segments ([0, n]).
+  float volume_t(size_t h, float c) const;
+  /// The hair's (u, v) in its volume at chain position c (in segments): uv[h] for a
+  /// straight hair, the curled position (linear between knots) for a curled one.
+  Vec2 uv_at(size_t h, float c) const;
 };
+
+/// Bézier pieces a curled hair gets per turn of its curl (each fit by Hermite
+/// interpolation of the exact offset curve's positions and derivatives).
+constexpr int kCurlPiecesPerTurn = 8;
+/// The most segments one curled hair gets; beyond it the pieces per turn drop.
+constexpr int kMaxCurlSegments = 1024;
+
+/// The (u, v) offset of a curled hair at arc length `length` from its root, and its
+/// derivative with respect to that length. `total` is the un-curled hair's length;
+/// `phase` the hair's phase (radians); `frizz` the hair's frizz control values (unit
+/// disc; empty without frizz).
+struct CurlOffset {
+  Vec2 d{0}, dd{0};
+};
+CurlOffset curl_offset(const style::Curl& curl, const style::Frizz& frizz, float phase,
+                       const std::vector<Vec2>& frizz_knots, float length, float total);
 
 /// Number of hairs per volume: proportional to area, summing to `count` exactly
 /// (largest remainder, ties broken by volume index).
@@ -42,6 +72,12 @@ std::vector<uint32_t> allocate_by_area(const std::vector<float>& area, int count
 /// per-volume random shift keyed by (seed, volume), so the result is the same
 /// on any thread count. `tip` (METHOD §4 perturbation) ends each hair up to
 /// `tip` of its last segment early (seeded), so tips are uneven.
+///
+/// A volume whose styled.volume_curl / volume_frizz is active gets curled hairs
+/// (an extension beyond METHOD): the hair's (u, v) is offset along its length by a
+/// helix and a seeded smooth frizz, and its chain is refit as exact cubic Béziers,
+/// C1 at every knot, at least kCurlPiecesPerTurn pieces a turn and at most
+/// kMaxCurlSegments a hair. Inactive volumes take the straight path unchanged.
 Strands make_strands(const style::Styled& styled, const HairParams& params, uint64_t seed,
                      float tip = 0);
 

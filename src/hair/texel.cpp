@@ -272,7 +272,7 @@ size_t TexelSet::bytes() const {
     for (const BezierChain& e : v.edge) b += e.points.size() * sizeof(Vec3);
   for (const DensityMap& d : density)
     for (const auto& l : d.levels) b += l.size() * sizeof(float);
-  return b;
+  return b + (stretch.size() + spread.size()) * sizeof(stretch[0]);
 }
 
 float TexelSet::extinction_scale(uint32_t k, const Vec3& uvs, Vec3* tangent) const {
@@ -291,8 +291,68 @@ float TexelSet::extinction_scale(uint32_t k, const Vec3& uvs, Vec3* tangent) con
   const auto& S = survival[vi];
   float alive = S[size_t(i)] + (st - i) * (S[size_t(i) + 1] - S[size_t(i)]);
   float r = root_radius + (tip_radius - root_radius) * t;
-  return 2.0f * r * alive / std::max(area, 1e-12f);
+  float stretched = 1.0f;
+  if (vi < stretch.size()) {
+    const auto& L = stretch[vi];
+    stretched = L[size_t(i)] + (st - i) * (L[size_t(i) + 1] - L[size_t(i)]);
+  }
+  return 2.0f * r * alive * stretched / std::max(area, 1e-12f);
 }
+
+float TexelSet::spread_at(uint32_t k, const Vec3& uvs) const {
+  const StraightTexel& tx = texels[k];
+  if (tx.volume >= spread.size()) return 0.0f;
+  const float st = std::clamp(tx.t0 + uvs.z * (tx.t1 - tx.t0), 0.0f, 1.0f) * 16.0f;
+  const int i = std::min(int(st), 15);
+  const auto& S = spread[tx.volume];
+  return S[size_t(i)] + (st - i) * (S[size_t(i) + 1] - S[size_t(i)]);
+}
+
+namespace {
+
+/// Splats weight `w` (hairs) at (u, v) bilinearly onto the cell centres of an m x m
+/// map; weight beyond the border stays in the edge cells.
+void splat(std::vector<float>& g, int m, Vec2 uv, float w) {
+  float x = std::clamp(uv.x * m - 0.5f, 0.0f, float(m - 1)),
+        y = std::clamp(uv.y * m - 0.5f, 0.0f, float(m - 1));
+  int x0 = std::min(int(x), m - 1), y0 = std::min(int(y), m - 1);
+  int x1 = std::min(x0 + 1, m - 1), y1 = std::min(y0 + 1, m - 1);
+  float fx = x - x0, fy = y - y0;
+  w *= float(m) * float(m);  // per unit (u,v) area
+  g[size_t(y0 * m + x0)] += (1 - fx) * (1 - fy) * w;
+  g[size_t(y0 * m + x1)] += fx * (1 - fy) * w;
+  g[size_t(y1 * m + x0)] += (1 - fx) * fy * w;
+  g[size_t(y1 * m + x1)] += fx * fy * w;
+}
+
+/// A curled hair's path into its volume's density map (each knot weighted by the t it
+/// spans), and its stretch and spread at t = i/16 into the sums (with the count of
+/// hairs alive there).
+void gather_curled(const Strands& strands, size_t h, const CurlyVolume& vol, std::vector<float>& g,
+                   int m, std::array<float, 17>& stretch, std::array<float, 17>& spread,
+                   std::array<uint32_t, 17>& alive) {
+  const size_t n = (strands.offset[h + 1] - strands.offset[h] - 1) / 3;
+  const Vec2* knots = &strands.knot_uv[strands.knot_first(h)];
+  for (size_t j = 0; j <= n; ++j)
+    splat(g, m, knots[j], (j == 0 || j == n ? 0.5f : 1.0f) / float(n));
+  const BezierChain c = strands.chain(h);
+  const float end = strands.t_end[h];
+  for (int i = 0; i <= 16; ++i) {
+    const float t = i / 16.0f;
+    if (t > end + 1e-6f) break;
+    const float pos = std::min(t / end, 1.0f);  // chain parameter
+    const Vec3 dp = c.derivative(pos) / end;
+    const Vec2 uv = strands.uv_at(h, pos * float(n));
+    const Vec3 dt = vol.tangent(uv.x, uv.y, t);
+    const float lp = glm::length(dp), lt = glm::length(dt);
+    if (!(lp > 0 && lt > 0)) continue;
+    stretch[size_t(i)] += lp / lt;
+    spread[size_t(i)] += std::min(1.0f, glm::length(glm::cross(dp, dt)) / (lp * lt));
+    ++alive[size_t(i)];
+  }
+}
+
+}  // namespace
 
 std::array<Vec4, 6> texel_hull(const StraightTexel& tx) {
   const auto& c = tx.corners;
@@ -337,21 +397,20 @@ TexelSet make_texel_set(const style::Styled& styled, const Strands& strands, con
   std::vector<uint32_t> count(nv, 0);
   std::vector<std::array<uint32_t, 17>> reach(nv);
   for (auto& r : reach) r.fill(0);
+  const bool curls = !strands.curled.empty();
+  std::vector<std::array<float, 17>> stretch(curls ? nv : 0), spread(curls ? nv : 0);
+  std::vector<std::array<uint32_t, 17>> curled_alive(curls ? nv : 0);
+  for (size_t vi = 0; curls && vi < nv; ++vi)
+    stretch[vi].fill(0), spread[vi].fill(0), curled_alive[vi].fill(0);
   for (size_t h = 0; h < strands.size(); ++h) {
     uint32_t vi = strands.volume[h];
     if (vi >= nv) continue;
     ++count[vi];
-    // Bilinear splat onto cell centres; weight beyond the border stays in the edge cells.
-    std::vector<float>& g = ts.density[vi].levels[0];
-    float x = std::clamp(strands.uv[h].x * m - 0.5f, 0.0f, float(m - 1)),
-          y = std::clamp(strands.uv[h].y * m - 0.5f, 0.0f, float(m - 1));
-    int x0 = std::min(int(x), m - 1), y0 = std::min(int(y), m - 1);
-    int x1 = std::min(x0 + 1, m - 1), y1 = std::min(y0 + 1, m - 1);
-    float fx = x - x0, fy = y - y0, w = float(m) * float(m);  // per unit (u,v) area
-    g[size_t(y0 * m + x0)] += (1 - fx) * (1 - fy) * w;
-    g[size_t(y0 * m + x1)] += fx * (1 - fy) * w;
-    g[size_t(y1 * m + x0)] += (1 - fx) * fy * w;
-    g[size_t(y1 * m + x1)] += fx * fy * w;
+    if (strands.is_curled(h))
+      gather_curled(strands, h, styled.volumes[vi], ts.density[vi].levels[0], m, stretch[vi],
+                    spread[vi], curled_alive[vi]);
+    else
+      splat(ts.density[vi].levels[0], m, strands.uv[h], 1.0f);
     float end = h < strands.t_end.size() ? strands.t_end[h] : 1.0f;
     for (int i = 0; i <= 16; ++i)
       if (end >= i / 16.0f - 1e-6f) ++reach[vi][size_t(i)];
@@ -373,7 +432,14 @@ TexelSet make_texel_set(const style::Styled& styled, const Strands& strands, con
     for (int i = 0; i <= 16; ++i)
       ts.survival[vi][size_t(i)] = count[vi] ? float(reach[vi][size_t(i)]) / count[vi] : 0.0f;
     if (vi < styled.volume_color.size()) ts.color[vi] = styled.volume_color[vi];
+    for (size_t i = 0; curls && i < 17; ++i) {
+      const uint32_t a = curled_alive[vi][i];
+      stretch[vi][i] = a ? stretch[vi][i] / float(a) : 1.0f;
+      spread[vi][i] = a ? spread[vi][i] / float(a) : 0.0f;
+    }
   }
+  ts.stretch = std::move(stretch);
+  ts.spread = std::move(spread);
   ts.bounds.resize(ts.texels.size());
   ts.width.resize(ts.texels.size());
   for (size_t k = 0; k < ts.texels.size(); ++k) {

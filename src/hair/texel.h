@@ -89,22 +89,32 @@ struct TexelSet {
   std::vector<std::array<float, 17>> survival;  ///< per volume: fraction of its hairs reaching
                                                 ///< t = i/16 (uneven tips)
   std::vector<Vec3> color;                      ///< per volume albedo; negative: the material's
+  /// Curled hair (style::Curl, style::Frizz), per volume at t = i/16; empty when no
+  /// hair curls. stretch: the fibres' length per unit length of the volume's own
+  /// fibre direction (1 straight), the mean of |dP/dt| / |dT/dt| over the hairs alive
+  /// there; spread: the mean sine of the angle between them (0 straight).
+  std::vector<std::array<float, 17>> stretch, spread;
   float root_radius = 0, tip_radius = 0;
   size_t hairs = 0;
 
   size_t size() const { return texels.size(); }
   /// Bytes held (for the benchmark's memory figures).
   size_t bytes() const;
-  /// What multiplies the (u, v) density into the extinction at uvs: 2 r(t) alive(t) /
-  /// |(Pu x Pv) . T|; the unit tangent goes to *tangent.
+  /// What multiplies the (u, v) density into the extinction at uvs: 2 r(t) alive(t)
+  /// stretch(t) / |(Pu x Pv) . T|; the unit tangent goes to *tangent.
   float extinction_scale(uint32_t texel, const Vec3& uvs, Vec3* tangent) const;
+  /// The curled fibres' spread about the tangent at uvs of the texel (0 straight).
+  float spread_at(uint32_t texel, const Vec3& uvs) const;
 };
 
 /// The six-plane hull of a texel (see TexelSet::hulls).
 std::array<Vec4, 6> texel_hull(const StraightTexel& tx);
 
 /// Discretizes the style into straight texels and gathers, per volume, the density of
-/// the strands that grew in it (their (u, v), radii and ends).
+/// the strands that grew in it (their (u, v), radii and ends). A curled hair is
+/// splatted along its path (its (u, v) at every knot, weighted by the t it spans), so
+/// the map is its occupancy averaged along the volume, and its stretch and spread
+/// are measured from its chain.
 TexelSet make_texel_set(const style::Styled& styled, const Strands& strands, const HairParams& hair,
                         const TexelParams& params);
 

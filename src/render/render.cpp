@@ -139,20 +139,14 @@ struct Shader {
     return in.accel->transmittance(org, ls.L, 0.0f, ls.tfar, skip_hair);
   }
 
-  /// The hit's curly volume and (u, v, t) in it: the BVH pieces of hair h follow one
-  /// another, curve_splits to a segment; segment s of n spans t in [s/n, (s+1)/n], the
-  /// last one ending at the hair's t_end (uneven tips).
-  float hair_t(const accel::Hit& h, uint32_t hair) const {
+  /// The hit's position along hair h, in segments ([0, n]): the BVH pieces of hair h
+  /// follow one another, curve_splits to a segment.
+  float hair_c(const accel::Hit& h, uint32_t hair) const {
     const hair::Strands& st = *in.strands;
     const int splits = std::max(1, sc.render.curve_splits);
-    const uint32_t n = (st.offset[hair + 1] - st.offset[hair] - 1) / 3;
     const uint32_t first = uint32_t(splits) * ((st.offset[hair] - hair) / 3);
     const uint32_t piece = h.prim - first;
-    const float c = (float(piece) + h.u) / float(splits);  // in segments, [0, n]
-    const uint32_t s = std::min(uint32_t(c), n - 1);
-    const float w = c - float(s), end = st.t_end[hair] * float(n);
-    const float len = s + 1 == n ? end - float(s) : 1.0f;
-    return (float(s) + w * len) / float(n);
+    return (float(piece) + h.u) / float(splits);
   }
 
   float hair_visibility(const scene::Light& l, const Vec3& x, const LightSample& ls, uint32_t hair,
@@ -160,8 +154,10 @@ struct Shader {
     if (!in.texel_shadows || !sc.render.shadows || !l.shadows) return visibility(l, x, ls, hair);
     const size_t li = size_t(&l - sc.lights.data());
     ++shadow_rays;  // a lookup, and the head's shadow traced where its edge is near
-    return in.texel_shadows->strand_visibility(li, in.strands->volume[hair], in.strands->uv[hair],
-                                               hair_t(h, hair), x, ls.L, ls.tfar);
+    const float c = hair_c(h, hair);
+    return in.texel_shadows->strand_visibility(li, in.strands->volume[hair],
+                                               in.strands->uv_at(hair, c),
+                                               in.strands->volume_t(hair, c), x, ls.L, ls.tfar);
   }
 
   Vec3 shade_hair(const accel::Hit& h, const Vec3& org, const Vec3& dir) {

@@ -31,6 +31,25 @@ inline float sin_between(const Vec3& unit_dir, const Vec3& T) {
   return std::sqrt(std::max(0.0f, 1.0f - c * c));
 }
 
+/// Curled hair's fibre directions (hair::TexelSet::spread): four unit vectors on the
+/// cone about the unit tangent t whose half-angle has sine `spread`, 90 degrees apart.
+inline std::array<Vec3, 4> cone_tangents(const Vec3& t, float spread) {
+  const Vec3 a = std::fabs(t.x) < 0.9f ? Vec3(1, 0, 0) : Vec3(0, 1, 0);
+  const Vec3 b1 = glm::normalize(glm::cross(t, a)), b2 = glm::cross(t, b1);
+  const float s = 0.70710678f * spread, c = std::sqrt(std::max(0.0f, 1 - spread * spread));
+  return {c * t + s * (b1 + b2), c * t + s * (b2 - b1), c * t - s * (b1 + b2),
+          c * t + s * (b1 - b2)};
+}
+
+/// Kajiya-Kay averaged over the fibre directions of a curled texel (spread > 0).
+inline Vec3 kajiya_kay_spread(const scene::KajiyaKay& m, const Vec3& t, float spread, const Vec3& L,
+                              const Vec3& E) {
+  if (!(spread > 0)) return kajiya_kay(m, t, L, E);
+  Vec3 sum(0);
+  for (const Vec3& ti : cone_tangents(t, spread)) sum += kajiya_kay(m, ti, L, E);
+  return 0.25f * sum;
+}
+
 /// The inverse map at p, warm-started from `guess`, clamped into the texel. A point
 /// on the ray inside the exact clip is inside the texel, so a failure to converge
 /// (rare, at a degenerate corner) keeps the guess.
@@ -108,7 +127,12 @@ float TexelIntegrator::extinction_scale(uint32_t k, const Vec3& uvs, const Vec3&
   const float len = glm::length(T);
   Vec3 t = len > 0 ? T / len : b.tangent[0];
   if (tangent) *tangent = t;
-  return trilerp(b.scale, uvs) * sin_between(unit_dir, t);
+  const float spread = in_.texels->spread.empty() ? 0.0f : in_.texels->spread_at(k, uvs);
+  if (!(spread > 0)) return trilerp(b.scale, uvs) * sin_between(unit_dir, t);
+  // Curled fibres: the projected area averaged over their directions.
+  float sum = 0;
+  for (const Vec3& ti : cone_tangents(t, spread)) sum += sin_between(unit_dir, ti);
+  return trilerp(b.scale, uvs) * 0.25f * sum;
 }
 
 template <class Knot>
@@ -617,9 +641,10 @@ TexelIntegrator::Radiance TexelIntegrator::radiance(const Vec3& org, const Vec3&
     if (ts.color[vi].x >= 0) m.color = ts.color[vi];
     Vec3 L = sc.render.ambient * m.color;
     const Vec3 x = org + t * dir;
+    const float spread = ts.spread.empty() ? 0.0f : ts.spread_at(k, uvs);
     for (size_t l = 0; l < sc.lights.size(); ++l) {
       const detail::LightSample ls = detail::sample_light(sc.lights[l], x);
-      const Vec3 fr = kajiya_kay(m, tangent, ls.L, unit);
+      const Vec3 fr = kajiya_kay_spread(m, tangent, spread, ls.L, unit);
       if (fr.x + fr.y + fr.z <= 0) continue;
       float v = 1.0f;
       if (cache_slot_[l] >= 0) {

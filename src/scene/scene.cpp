@@ -561,6 +561,36 @@ void read_list(ReadContext& ctx, ObjectReader& parent, const char* key, const st
   }
 }
 
+/// The most turns a curled hair may make (its segments grow with them; see
+/// hair::kMaxCurlSegments).
+constexpr float kMaxCurlTurns = 100.0f;
+
+/// `curl` and `frizz` of a group (style::Curl, style::Frizz).
+void read_curl(ReadContext& ctx, ObjectReader& r, const std::string& path, style::GroupStyle& g) {
+  if (const json* c = r.take("curl")) {
+    ObjectReader o(ctx, c, path + "/curl");
+    o.number("amplitude", g.curl.amplitude, 0.0f, 4.0f);
+    o.number("frequency", g.curl.frequency, 0.0f, 50.0f);
+    o.number("ramp", g.curl.ramp, 0.0f, 1.0f);
+    o.number("phase_spread", g.curl.phase_spread, 0.0f, 1.0f);
+  }
+  if (const json* f = r.take("frizz")) {
+    ObjectReader o(ctx, f, path + "/frizz");
+    o.number("amount", g.frizz.amount, 0.0f, 4.0f);
+    o.number("frequency", g.frizz.frequency, 0.0f, 50.0f, true);
+  }
+  const float turns = g.curl.frequency * g.length * (1 + g.length_variation);
+  if (g.curl.active() && turns > kMaxCurlTurns) {
+    char buf[160];
+    std::snprintf(buf, sizeof buf,
+                  "must make at most %g turns over the group's longest hair (%g x %g = %g): "
+                  "lower the frequency or the length",
+                  double(kMaxCurlTurns), double(g.curl.frequency),
+                  double(g.length * (1 + g.length_variation)), double(turns));
+    ctx.problem(path + "/curl/frequency", buf);
+  }
+}
+
 void read_group_style(ReadContext& ctx, const json* j, const std::string& path,
                       style::GroupStyle& g) {
   ObjectReader r(ctx, j, path);
@@ -568,6 +598,7 @@ void read_group_style(ReadContext& ctx, const json* j, const std::string& path,
   r.number("length_variation", g.length_variation, 0.0f, 0.9f);
   r.number("density", g.density, 0.0f, 100.0f);
   r.vec3("color", g.color, 0.0f, 1.0f);
+  read_curl(ctx, r, path, g);
   if (const json* v = r.take("corner_rotation_deg")) {
     bool ok = v->is_array() && v->size() == 4;
     for (size_t k = 0; ok && k < 4; ++k)

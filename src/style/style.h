@@ -36,16 +36,43 @@ Ellipse fit_ellipse(const accel::MeshQuery& head, const Vec3& center);
 BezierChain model_curve(const Ellipse& e, const Vec3& dir, float length, float clearance,
                         float min_theta = -kPi / 2);
 
+/// Curl of each strand inside its curly volume (an extension beyond METHOD, applied
+/// by hair::make_strands): the hair's (u, v) moves on a circle of radius
+/// amplitude(s) about its own (u, v), at angle 2 pi frequency L(s) + phase, where
+/// L(s) is the arc length from the root along the un-curled strand and s = L / length.
+struct Curl {
+  float amplitude = 0.0f;  ///< helix radius in (u, v): a fraction of the volume's cross-section
+  float frequency = 0.0f;  ///< turns per unit length (1 = 10 cm) along the un-curled strand
+  /// root-to-tip ramp: the radius grows from 0 at the root to `amplitude` at s = ramp
+  /// (smoothstep); 0 is full from the root
+  float ramp = 0.2f;
+  /// 0: every hair of a volume has the volume's phase (one ringlet per volume);
+  /// 1: each hair's phase is uniform in [0, 2 pi) (seeded per hair)
+  float phase_spread = 0.15f;
+  bool active() const { return amplitude > 0 && frequency > 0; }
+};
+
+/// Frizz: a seeded per-hair random offset in (u, v), smooth (C1) between random
+/// knots every 1/frequency of length, growing linearly from 0 at the root to
+/// `amount` at the tip.
+struct Frizz {
+  float amount = 0.0f;     ///< largest offset at the tip, a fraction of the cross-section
+  float frequency = 2.0f;  ///< random knots per unit length (1 = 10 cm)
+  bool active() const { return amount > 0; }
+};
+
 /// Per-group settings. Lengths are arc lengths in world units (1 = 10 cm).
 struct GroupStyle {
   float length = 1.15f;            ///< hair length
   float length_variation = 0.06f;  ///< each edge curve's length varies by up to this fraction
   float density = 1.0f;            ///< hairs per scalp area, relative to the other groups
-  Vec3 color{-1.0f};     ///< hair colour; negative: the material's
+  Vec3 color{-1.0f};               ///< hair colour; negative: the material's
   /// Extra rotation of the four corner start directions, corners (0,0), (0,cols),
   /// (rows,0), (rows,cols): x = about the vertical (degrees, counter-clockwise
   /// seen from above), y = tilt toward "down" on the head (degrees).
   std::array<Vec2, 4> corner_rotation_deg{};
+  Curl curl;    ///< the strands' curl inside their volumes (none by default)
+  Frizz frizz;  ///< the strands' seeded frizz (none by default)
 };
 
 /// Whorl (crown): rotate the groups' corner directions about the vertical
@@ -143,6 +170,8 @@ struct Styled {
   std::vector<float> volume_area;     ///< scalp area of the quad
   std::vector<float> volume_density;  ///< relative density of its group
   std::vector<Vec3> volume_color;     ///< negative: the material's
+  std::vector<Curl> volume_curl;      ///< its group's curl (hair::make_strands applies it)
+  std::vector<Frizz> volume_frizz;    ///< its group's frizz
   /// Per group: the four corner start directions after every operation,
   /// corners (0,0), (0,cols), (rows,0), (rows,cols).
   std::vector<std::array<Vec3, 4>> corner_directions;

@@ -68,6 +68,8 @@ VolumeCorners assemble_volumes(const scalp::Scalp& scalp, const accel::MeshQuery
         out.volume_area.push_back(scalp.quad_area(q));
         out.volume_density.push_back(plan.style[g].density);
         out.volume_color.push_back(plan.style[g].color);
+        out.volume_curl.push_back(plan.style[g].curl);
+        out.volume_frizz.push_back(plan.style[g].frizz);
       }
   }
   return corners_of;

@@ -1,0 +1,317 @@
+// Curly, wavy and frizzy strands (style::Curl, style::Frizz; hair::make_strands):
+// amplitude 0 changes nothing, the strands stay inside their volume inflated by the
+// offset, the chains are C1, the configured frequency and amplitude are what the
+// output curves show, and the texels see the curl (density, stretch, spread).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+
+#include "hair/hair.h"
+#include "hair/texel.h"
+#include "scene/model.h"
+#include "scene/scene.h"
+
+using namespace tressel;
+
+namespace {
+
+/// A tube of square cross-section `width` whose axis is a C1 chain of two cubics
+/// bending from straight down toward +z, `length` long; `taper` scales the tip's
+/// cross-section.
+CurlyVolume tube(const Vec3& root, float width, float length, float taper = 1.0f) {
+  const float a = length / 2;
+  const std::array<Vec3, 7> axis{Vec3(0, 0, 0),
+                                 Vec3(0, -a / 3, 0),
+                                 Vec3(0, -2 * a / 3, 0),
+                                 Vec3(0, -a, 0),
+                                 Vec3(0, -4 * a / 3, 0),
+                                 Vec3(0, -1.6f * a, 0.25f * a),
+                                 Vec3(0, -1.8f * a, 0.6f * a)};
+  CurlyVolume v;
+  for (int e = 0; e < 4; ++e) {
+    const Vec3 corner(e & 1 ? width / 2 : -width / 2, 0, e & 2 ? width / 2 : -width / 2);
+    for (size_t i = 0; i < axis.size(); ++i) {
+      const float s = 1 + (taper - 1) * float(i) / 6.0f;
+      v.edge[size_t(e)].points.push_back(root + axis[i] + s * corner);
+    }
+  }
+  return v;
+}
+
+style::Styled tubes(const style::Curl& curl, const style::Frizz& frizz) {
+  style::Styled s;
+  s.volumes = {tube(Vec3(0), 0.1f, 1.2f), tube(Vec3(0.3f, 0, 0), 0.08f, 0.9f, 1.5f),
+               tube(Vec3(-0.3f, 0, 0), 0.12f, 1.5f, 0.7f)};
+  s.volume_area = {1, 1, 1};
+  s.volume_density = {1, 1, 1};
+  s.volume_color = {Vec3(-1), Vec3(-1), Vec3(-1)};
+  s.volume_curl = {curl, curl, curl};
+  s.volume_frizz = {frizz, frizz, frizz};
+  return s;
+}
+
+template <class T>
+bool same_bits(const std::vector<T>& a, const std::vector<T>& b) {
+  return a.size() == b.size() &&
+         (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0);
+}
+
+void expect_bit_identical(const hair::Strands& a, const hair::Strands& b) {
+  EXPECT_TRUE(same_bits(a.points, b.points));
+  EXPECT_TRUE(same_bits(a.radius, b.radius));
+  EXPECT_TRUE(same_bits(a.offset, b.offset));
+  EXPECT_TRUE(same_bits(a.volume, b.volume));
+  EXPECT_TRUE(same_bits(a.uv, b.uv));
+  EXPECT_TRUE(same_bits(a.t_end, b.t_end));
+  EXPECT_TRUE(same_bits(a.color, b.color));
+  EXPECT_TRUE(a.curled.empty() && b.curled.empty() && a.knot_uv.empty() && b.knot_uv.empty());
+}
+
+/// The (u, v) where T(u, v, t) is closest to p (Gauss-Newton from `uv`), and the distance.
+Vec2 inverse_uv(const CurlyVolume& vol, const Vec3& p, float t, Vec2 uv, float* dist) {
+  std::array<Vec3, 4> e;
+  for (size_t k = 0; k < 4; ++k) e[k] = vol.edge[k].eval(t);
+  for (int it = 0; it < 20; ++it) {
+    const float u = uv.x, v = uv.y;
+    const Vec3 q = (1 - v) * ((1 - u) * e[0] + u * e[1]) + v * ((1 - u) * e[2] + u * e[3]);
+    const Vec3 du = (1 - v) * (e[1] - e[0]) + v * (e[3] - e[2]);
+    const Vec3 dv = (1 - u) * (e[2] - e[0]) + u * (e[3] - e[1]);
+    const Vec3 r = p - q;
+    const float a = glm::dot(du, du), b = glm::dot(du, dv), c = glm::dot(dv, dv);
+    const float det = a * c - b * b;
+    const float x = glm::dot(du, r), y = glm::dot(dv, r);
+    uv += Vec2(c * x - b * y, a * y - b * x) / det;
+  }
+  const float u = uv.x, v = uv.y;
+  *dist =
+      glm::length(p - ((1 - v) * ((1 - u) * e[0] + u * e[1]) + v * ((1 - u) * e[2] + u * e[3])));
+  return uv;
+}
+
+/// Arc length of the straight hair at uv from its root to volume parameter t.
+float straight_length(const CurlyVolume& vol, Vec2 uv, float t) {
+  const BezierChain c = vol.hair(uv.x, uv.y);
+  const int n = 2000;
+  float L = 0;
+  Vec3 prev = c.eval(0);
+  for (int i = 1; i <= n; ++i) {
+    const Vec3 p = c.eval(t * float(i) / n);
+    L += glm::length(p - prev);
+    prev = p;
+  }
+  return L;
+}
+
+hair::HairParams few(int count) {
+  hair::HairParams p;
+  p.count = count;
+  return p;
+}
+
+}  // namespace
+
+TEST(Curl, AmplitudeZeroLeavesTheStrandsBitIdentical) {
+  style::Curl zero;
+  zero.frequency = 5;  // a frequency without amplitude is no curl
+  const hair::Strands a = hair::make_strands(tubes({}, {}), few(300), 7, 0.25f);
+  const hair::Strands b = hair::make_strands(tubes(zero, {}), few(300), 7, 0.25f);
+  expect_bit_identical(a, b);
+}
+
+TEST(Curl, AmplitudeZeroInTheSceneLeavesTheModelBitIdentical) {
+  // (A "groups" object replaces the default's named groups: both scenes give one.)
+  scene::Scene plain = scene::parse_scene(
+      R"({ "style": { "groups": { "default": {}, "crown_left": { "length": 0.8 } } } })",
+      "plain.json");
+  scene::Scene zero = scene::parse_scene(
+      R"({ "style": { "groups": { "default": { "curl": { "amplitude": 0, "frequency": 3 },
+                                               "frizz": { "amount": 0 } },
+                                  "crown_left": { "length": 0.8 } } } })",
+      "zero_curl.json");
+  plain.hair.count = zero.hair.count = 4000;
+  accel::Device device;
+  const scene::Model a = scene::build_model(plain, device), b = scene::build_model(zero, device);
+  expect_bit_identical(a.strands, b.strands);
+  // ...while an amplitude does curl them.
+  scene::Scene curly = zero;
+  curly.style.base.curl.amplitude = 0.3f;
+  for (auto& [name, g] : curly.style.groups) g.curl.amplitude = 0.3f;
+  const scene::Model c = scene::build_model(curly, device);
+  ASSERT_EQ(c.strands.size(), a.strands.size());
+  EXPECT_TRUE(c.strands.is_curled(0));
+  EXPECT_GT(c.strands.segments(), 10 * a.strands.segments());
+}
+
+TEST(Curl, StrandsStayInsideTheirVolumeInflatedByTheAmplitude) {
+  style::Curl curl;
+  curl.amplitude = 0.6f, curl.frequency = 4, curl.ramp = 0.2f, curl.phase_spread = 1;
+  style::Frizz frizz;
+  frizz.amount = 0.3f, frizz.frequency = 3;
+  const style::Styled st = tubes(curl, frizz);
+  const hair::Strands s = hair::make_strands(st, few(240), 3, 0.25f);
+  ASSERT_EQ(s.size(), 240u);
+  const float bound = curl.amplitude + frizz.amount;  // |helix| + |frizz| (B-spline hull)
+  float worst_uv = 0, worst_dist = 0;
+  for (size_t h = 0; h < s.size(); ++h) {
+    ASSERT_TRUE(s.is_curled(h));
+    const CurlyVolume& vol = st.volumes[s.volume[h]];
+    const BezierChain c = s.chain(h);
+    const int n = c.segments();
+    for (int i = 0; i <= 8 * n; ++i) {
+      const float pos = float(i) / float(8 * n);
+      const float t = s.volume_t(h, pos * float(n));
+      float dist;
+      const Vec2 uv = inverse_uv(vol, c.eval(pos), t, s.uv_at(h, pos * float(n)), &dist);
+      const Vec2 out = glm::max(-uv, uv - Vec2(1));  // how far outside [0,1]^2
+      worst_uv = std::max({worst_uv, out.x, out.y});
+      worst_dist = std::max(worst_dist, dist);
+    }
+  }
+  EXPECT_LE(worst_uv, bound + 1e-3f) << "beyond the volume inflated by amplitude + frizz";
+  EXPECT_GT(worst_uv, 0.5f * bound) << "the offset should reach well outside the volume";
+  // The Béziers lie on the volume's cross-sections (the fit's error, in world units,
+  // against cross-sections 0.08 to 0.18 wide).
+  EXPECT_LT(worst_dist, 2e-4f);
+}
+
+TEST(Curl, ChainsAreC1AtEveryKnot) {
+  style::Curl curl;
+  curl.amplitude = 0.8f, curl.frequency = 5, curl.ramp = 0.3f;
+  style::Frizz frizz;
+  frizz.amount = 0.4f, frizz.frequency = 4;
+  const hair::Strands s = hair::make_strands(tubes(curl, frizz), few(90), 11, 0.25f);
+  float worst = 0;
+  for (size_t h = 0; h < s.size(); ++h) {
+    const BezierChain c = s.chain(h);
+    for (int k = 1; k < c.segments(); ++k) {
+      const Vec3 in = c.points[size_t(3 * k)] - c.points[size_t(3 * k - 1)];
+      const Vec3 out = c.points[size_t(3 * k + 1)] - c.points[size_t(3 * k)];
+      worst = std::max(worst, glm::length(in - out) / std::max(glm::length(in), 1e-9f));
+    }
+  }
+  EXPECT_LT(worst, 1e-3f) << "handles on both sides of a knot must be equal (C1)";
+}
+
+TEST(Curl, FrequencyAndAmplitudeAreMeasurableFromTheCurve) {
+  style::Curl curl;
+  curl.amplitude = 0.5f, curl.frequency = 6, curl.ramp = 0.2f, curl.phase_spread = 1;
+  const style::Styled st = tubes(curl, {});
+  const hair::Strands s = hair::make_strands(st, few(60), 5, 0.0f);
+  for (size_t h = 0; h < s.size(); ++h) {
+    const CurlyVolume& vol = st.volumes[s.volume[h]];
+    const Vec2 uv0 = s.uv[h];
+    const BezierChain c = s.chain(h);
+    const int n = c.segments();
+    const float total = straight_length(vol, uv0, 1.0f);
+    // Sample the output curve, measure its offset from the straight hair in (u, v),
+    // and fit the unwrapped angle against the straight hair's arc length where the
+    // ramp is done.
+    double sl = 0, sa = 0, sll = 0, sla = 0, rsum = 0, rmax_dev = 0;
+    int cnt = 0;
+    float prev_angle = 0, unwrap = 0;
+    bool first = true;
+    for (int i = 0; i <= 6 * n; ++i) {
+      const float pos = float(i) / float(6 * n), t = s.volume_t(h, pos * float(n));
+      const float L = straight_length(vol, uv0, t);
+      if (L < 1.05f * curl.ramp * total) continue;
+      float dist;
+      const Vec2 d = inverse_uv(vol, c.eval(pos), t, s.uv_at(h, pos * float(n)), &dist) - uv0;
+      const float angle = std::atan2(d.y, d.x);
+      if (!first) {
+        float step = angle - prev_angle;
+        step -= 2 * kPi * std::round(step / (2 * kPi));
+        unwrap += step;
+      }
+      first = false;
+      prev_angle = angle;
+      sl += L, sa += unwrap, sll += double(L) * L, sla += double(L) * unwrap, ++cnt;
+      const float r = glm::length(d);
+      rsum += r;
+      rmax_dev = std::max(rmax_dev, std::fabs(double(r) - curl.amplitude));
+    }
+    ASSERT_GT(cnt, 50);
+    const double slope = (cnt * sla - sl * sa) / (cnt * sll - sl * sl);
+    const double measured_f = slope / (2 * kPi);
+    // Stated tolerances: frequency within 0.5%, mean radius within 1% and every
+    // sample within 2% of the amplitude.
+    EXPECT_NEAR(measured_f, curl.frequency, 0.005 * curl.frequency) << "hair " << h;
+    EXPECT_NEAR(rsum / cnt, curl.amplitude, 0.01 * curl.amplitude) << "hair " << h;
+    EXPECT_LT(rmax_dev, 0.02 * curl.amplitude) << "hair " << h;
+    // The root stays where the straight hair's root is (the ramp starts at 0).
+    EXPECT_LT(glm::length(c.points[0] - vol.hair(uv0.x, uv0.y).points[0]), 1e-6f);
+  }
+}
+
+TEST(Curl, SeededPerHairAndBounded) {
+  style::Curl curl;
+  curl.amplitude = 0.5f, curl.frequency = 6;
+  style::Frizz frizz;
+  frizz.amount = 0.2f;
+  const style::Styled st = tubes(curl, frizz);
+  const hair::Strands a = hair::make_strands(st, few(50), 5),
+                      b = hair::make_strands(st, few(50), 5);
+  EXPECT_TRUE(same_bits(a.points, b.points));
+  const hair::Strands c = hair::make_strands(st, few(50), 6);
+  EXPECT_FALSE(same_bits(a.points, c.points));
+  // A frequency beyond what kMaxCurlSegments allows stays bounded.
+  curl.frequency = 50;
+  const hair::Strands d = hair::make_strands(tubes(curl, {}), few(6), 5);
+  for (size_t h = 0; h < d.size(); ++h)
+    EXPECT_LE((d.offset[h + 1] - d.offset[h] - 1) / 3, uint32_t(hair::kMaxCurlSegments));
+}
+
+TEST(Curl, TexelsSeeTheCurl) {
+  // A straight tube (one segment): the helix's fibres make a constant angle with
+  // the axis, tan a = 2 pi f A w, so stretch = 1 / cos a and spread = sin a.
+  CurlyVolume vol;
+  const float w = 0.1f, len = 1.0f;
+  for (int e = 0; e < 4; ++e)
+    for (int k = 0; k < 4; ++k)
+      vol.edge[size_t(e)].points.push_back(Vec3(e & 1 ? w : 0, -len * float(k) / 3, e & 2 ? w : 0));
+  style::Styled st;
+  st.volumes = {vol};
+  st.volume_area = {1}, st.volume_density = {1}, st.volume_color = {Vec3(-1)};
+  style::Curl curl;
+  curl.amplitude = 0.3f, curl.frequency = 3, curl.ramp = 0.0f, curl.phase_spread = 1;
+  st.volume_curl = {curl};
+  st.volume_frizz = {style::Frizz{}};
+  const hair::Strands straight = hair::make_strands(
+      [&] {
+        style::Styled s = st;
+        s.volume_curl = {style::Curl{}};
+        return s;
+      }(),
+      few(400), 2);
+  const hair::Strands curled = hair::make_strands(st, few(400), 2);
+  hair::TexelParams tp;
+  const hair::TexelSet a = hair::make_texel_set(st, straight, few(400), tp);
+  const hair::TexelSet b = hair::make_texel_set(st, curled, few(400), tp);
+  EXPECT_TRUE(a.stretch.empty() && a.spread.empty());
+  ASSERT_EQ(b.stretch.size(), 1u);
+  const float ta = 2 * kPi * curl.frequency * curl.amplitude * w;
+  for (int i = 0; i <= 16; ++i) {
+    EXPECT_NEAR(b.stretch[0][size_t(i)], std::sqrt(1 + ta * ta), 0.01f) << i;
+    EXPECT_NEAR(b.spread[0][size_t(i)], ta / std::sqrt(1 + ta * ta), 0.01f) << i;
+  }
+  // The extinction grows by the stretch; the density map keeps its total and is
+  // spread toward (and past) the borders by the offset.
+  Vec3 tan;
+  hair::TexelSet b_straight = b;
+  b_straight.stretch.clear();
+  EXPECT_NEAR(
+      b.extinction_scale(0, Vec3(0.5f), &tan) / b_straight.extinction_scale(0, Vec3(0.5f), &tan),
+      std::sqrt(1 + ta * ta), 0.01f);
+  double sa = 0, sb = 0;
+  for (float x : a.density[0].levels[0]) sa += x;
+  for (float x : b.density[0].levels[0]) sb += x;
+  EXPECT_NEAR(sb, sa, 1e-3 * sa);
+  const auto& la = a.density[0].levels[0];
+  const auto& lb = b.density[0].levels[0];
+  const int m = a.density[0].size;
+  double centre_a = 0, centre_b = 0;
+  for (int y = m / 4; y < 3 * m / 4; ++y)
+    for (int x = m / 4; x < 3 * m / 4; ++x)
+      centre_a += la[size_t(y * m + x)], centre_b += lb[size_t(y * m + x)];
+  EXPECT_LT(centre_b, centre_a) << "curled hairs leave the middle of the map";
+}

@@ -58,22 +58,52 @@ struct CurlKnot {
   Vec3 p, dp;
 };
 
+/// The frame across a hair at t: the unit fibre direction and two unit normals, n1
+/// along the volume's u direction (made perpendicular), n2 = tangent x n1.
+struct CurlFrame {
+  glm::dvec3 n1, n2;
+};
+CurlFrame curl_frame(const CurlyVolume& vol, const BezierChain& base, Vec2 uv0, float t) {
+  const std::array<float, 4> wu{-(1 - uv0.y), 1 - uv0.y, -uv0.y, uv0.y};
+  glm::dvec3 eu(0);
+  for (size_t e = 0; e < 4; ++e) eu += double(wu[e]) * glm::dvec3(vol.edge[e].eval(t));
+  const glm::dvec3 tau = glm::normalize(glm::dvec3(base.derivative(t)));
+  const glm::dvec3 n1 = glm::normalize(eu - glm::dot(eu, tau) * tau);
+  return {n1, glm::cross(tau, n1)};
+}
+
 /// The curled hair at volume parameter t, with arc length `length` from the root
-/// along the un-curled hair and `speed` = d length / dt there.
-CurlKnot curl_knot(const CurlyVolume& vol, Vec2 uv0, float t, float length, float speed,
-                   const style::Curl& curl, const style::Frizz& frizz, float phase,
-                   const std::vector<Vec2>& frizz_knots, float total) {
+/// along the un-curled hair `base` and `speed` = d length / dt there. The offset
+/// (curl_offset, in units of the volume's root cross-section `width`) lies in the
+/// plane across the fibre, in the frame curl_frame; the frame's derivative is a
+/// central difference (the offset's own derivative is exact).
+CurlKnot curl_knot(const CurlyVolume& vol, const BezierChain& base, Vec2 uv0, float t, float length,
+                   float speed, float width, const style::Curl& curl, const style::Frizz& frizz,
+                   float phase, const std::vector<Vec2>& frizz_knots, float total) {
   const CurlOffset o = curl_offset(curl, frizz, phase, frizz_knots, length, total);
-  const Vec2 uv = uv0 + o.d, duv = o.dd * speed;
-  const float u = uv.x, v = uv.y;
-  const std::array<float, 4> w = bilinear_weights(u, v);
-  const std::array<float, 4> wu{-(1 - v), 1 - v, -v, v}, wv{-(1 - u), -u, 1 - u, u};
-  CurlKnot k{uv, Vec3(0), Vec3(0)};
+  const CurlFrame f = curl_frame(vol, base, uv0, t);
+  const float dt = 1e-4f, ta = std::max(0.0f, t - dt), tb = std::min(1.0f, t + dt);
+  const CurlFrame fa = curl_frame(vol, base, uv0, ta), fb = curl_frame(vol, base, uv0, tb);
+  const glm::dvec3 dn1 = (fb.n1 - fa.n1) / double(tb - ta), dn2 = (fb.n2 - fa.n2) / double(tb - ta);
+  const glm::dvec3 off = double(width) * (double(o.d.x) * f.n1 + double(o.d.y) * f.n2);
+  const glm::dvec3 doff =
+      double(width) * (double(o.dd.x * speed) * f.n1 + double(o.dd.y * speed) * f.n2 +
+                       double(o.d.x) * dn1 + double(o.d.y) * dn2);
+  CurlKnot k;
+  k.p = base.eval(t) + Vec3(off);
+  k.dp = base.derivative(t) + Vec3(doff);
+  // Its (u, v): the offset in the cross-section's (d/du, d/dv) by least squares.
+  const std::array<float, 4> wu{-(1 - uv0.y), 1 - uv0.y, -uv0.y, uv0.y},
+      wv{-(1 - uv0.x), -uv0.x, 1 - uv0.x, uv0.x};
+  glm::dvec3 eu(0), ev(0);
   for (size_t e = 0; e < 4; ++e) {
-    const Vec3 p = vol.edge[e].eval(t), dp = vol.edge[e].derivative(t);
-    k.p += w[e] * p;
-    k.dp += w[e] * dp + (wu[e] * duv.x + wv[e] * duv.y) * p;
+    const glm::dvec3 q(vol.edge[e].eval(t));
+    eu += double(wu[e]) * q, ev += double(wv[e]) * q;
   }
+  const double a = glm::dot(eu, eu), b = glm::dot(eu, ev), c = glm::dot(ev, ev);
+  const double x = glm::dot(eu, off), y = glm::dot(ev, off), det = a * c - b * b;
+  k.uv = uv0;
+  if (det > 1e-30) k.uv += Vec2(float((c * x - b * y) / det), float((a * y - b * x) / det));
   return k;
 }
 
@@ -105,6 +135,7 @@ void add_curled(Strands& s, const CurlyVolume& vol, Vec2 uv0, float t_end, const
                 const style::Frizz& frizz, uint64_t seed, size_t vi, uint32_t k) {
   const BezierChain base = vol.hair(uv0.x, uv0.y);
   const float total = std::max(base.length(), 1e-12f);
+  const float width = curl_width(vol);
   // Phase: the volume's, spread per hair; frizz: seeded control values in the unit disc.
   Rng vrng(seed, 0x6375726cull /* "curl" */, vi, ~0ull);
   Rng hrng(seed, 0x6375726cull, vi, k);
@@ -126,7 +157,8 @@ void add_curled(Strands& s, const CurlyVolume& vol, Vec2 uv0, float t_end, const
     const float t = j == n ? t_end : h * float(j);
     if (j > 0) length += arc_length(base, h * float(j - 1), t);
     const float speed = glm::length(base.derivative(t));
-    const CurlKnot kn = curl_knot(vol, uv0, t, length, speed, curl, frizz, phase, knots, total);
+    const CurlKnot kn =
+        curl_knot(vol, base, uv0, t, length, speed, width, curl, frizz, phase, knots, total);
     if (j > 0) {
       s.points.push_back(prev.p + (h / 3) * prev.dp);
       s.points.push_back(kn.p - (h / 3) * kn.dp);
@@ -138,6 +170,14 @@ void add_curled(Strands& s, const CurlyVolume& vol, Vec2 uv0, float t_end, const
 }
 
 }  // namespace
+
+float curl_width(const CurlyVolume& vol) {
+  const auto& e = vol.edge;
+  return 0.25f * (glm::length(e[1].points[0] - e[0].points[0]) +
+                  glm::length(e[3].points[0] - e[2].points[0]) +
+                  glm::length(e[2].points[0] - e[0].points[0]) +
+                  glm::length(e[3].points[0] - e[1].points[0]));
+}
 
 CurlOffset curl_offset(const style::Curl& curl, const style::Frizz& frizz, float phase,
                        const std::vector<Vec2>& frizz_knots, float length, float total) {

@@ -53,8 +53,14 @@ constexpr int kCurlPiecesPerTurn = 8;
 /// The most segments one curled hair gets; beyond it the pieces per turn drop.
 constexpr int kMaxCurlSegments = 1024;
 
-/// The (u, v) offset of a curled hair at arc length `length` from its root, and its
-/// derivative with respect to that length. `total` is the un-curled hair's length;
+/// The size of a volume's cross-section at its root (the mean of the scalp quad's
+/// four sides): the unit of a curl's amplitude and a frizz's amount.
+float curl_width(const CurlyVolume& vol);
+
+/// The offset of a curled hair at arc length `length` from its root, in units of
+/// curl_width, in the frame across the fibre (n1 along the volume's u direction made
+/// perpendicular to the fibre, n2 = tangent x n1), and its derivative with respect
+/// to that length. `total` is the un-curled hair's length;
 /// `phase` the hair's phase (radians); `frizz` the hair's frizz control values (unit
 /// disc; empty without frizz).
 struct CurlOffset {

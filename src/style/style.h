@@ -37,11 +37,12 @@ BezierChain model_curve(const Ellipse& e, const Vec3& dir, float length, float c
                         float min_theta = -kPi / 2);
 
 /// Curl of each strand inside its curly volume (an extension beyond METHOD, applied
-/// by hair::make_strands): the hair's (u, v) moves on a circle of radius
-/// amplitude(s) about its own (u, v), at angle 2 pi frequency L(s) + phase, where
-/// L(s) is the arc length from the root along the un-curled strand and s = L / length.
+/// by hair::make_strands): the hair moves on a circle of radius amplitude(s) times
+/// the volume's root cross-section about its un-curled path, in the plane across
+/// the fibre, at angle 2 pi frequency L(s) + phase, where L(s) is the arc length from
+/// the root along the un-curled strand and s = L / its length.
 struct Curl {
-  float amplitude = 0.0f;  ///< helix radius in (u, v): a fraction of the volume's cross-section
+  float amplitude = 0.0f;  ///< helix radius: a fraction of the volume's root cross-section
   float frequency = 0.0f;  ///< turns per unit length (1 = 10 cm) along the un-curled strand
   /// root-to-tip ramp: the radius grows from 0 at the root to `amplitude` at s = ramp
   /// (smoothstep); 0 is full from the root
@@ -52,11 +53,11 @@ struct Curl {
   bool active() const { return amplitude > 0 && frequency > 0; }
 };
 
-/// Frizz: a seeded per-hair random offset in (u, v), smooth (C1) between random
-/// knots every 1/frequency of length, growing linearly from 0 at the root to
-/// `amount` at the tip.
+/// Frizz: a seeded per-hair random offset across the fibre (the curl's frame), a
+/// uniform cubic B-spline (C2) over random knots every 1/frequency of length,
+/// growing linearly from 0 at the root to at most `amount` at the tip.
 struct Frizz {
-  float amount = 0.0f;     ///< largest offset at the tip, a fraction of the cross-section
+  float amount = 0.0f;     ///< largest offset at the tip, a fraction of the root cross-section
   float frequency = 2.0f;  ///< random knots per unit length (1 = 10 cm)
   bool active() const { return amount > 0; }
 };

@@ -68,25 +68,18 @@ void expect_bit_identical(const hair::Strands& a, const hair::Strands& b) {
   EXPECT_TRUE(a.curled.empty() && b.curled.empty() && a.knot_uv.empty() && b.knot_uv.empty());
 }
 
-/// The (u, v) where T(u, v, t) is closest to p (Gauss-Newton from `uv`), and the distance.
-Vec2 inverse_uv(const CurlyVolume& vol, const Vec3& p, float t, Vec2 uv, float* dist) {
-  std::array<Vec3, 4> e;
-  for (size_t k = 0; k < 4; ++k) e[k] = vol.edge[k].eval(t);
-  for (int it = 0; it < 20; ++it) {
-    const float u = uv.x, v = uv.y;
-    const Vec3 q = (1 - v) * ((1 - u) * e[0] + u * e[1]) + v * ((1 - u) * e[2] + u * e[3]);
-    const Vec3 du = (1 - v) * (e[1] - e[0]) + v * (e[3] - e[2]);
-    const Vec3 dv = (1 - u) * (e[2] - e[0]) + u * (e[3] - e[1]);
-    const Vec3 r = p - q;
-    const float a = glm::dot(du, du), b = glm::dot(du, dv), c = glm::dot(dv, dv);
-    const float det = a * c - b * b;
-    const float x = glm::dot(du, r), y = glm::dot(dv, r);
-    uv += Vec2(c * x - b * y, a * y - b * x) / det;
-  }
-  const float u = uv.x, v = uv.y;
-  *dist =
-      glm::length(p - ((1 - v) * ((1 - u) * e[0] + u * e[1]) + v * ((1 - u) * e[2] + u * e[3])));
-  return uv;
+/// The offset of p from the straight hair at uv0 at volume parameter t, in units of
+/// the root cross-section w0, in the frame across the fibre (n1 along d/du made
+/// perpendicular to the fibre, n2 = tangent x n1); the along-fibre part to *along.
+Vec2 frame_offset(const CurlyVolume& vol, Vec2 uv0, float t, const Vec3& p, float w0,
+                  float* along) {
+  const BezierChain h = vol.hair(uv0.x, uv0.y);
+  const Vec3 tau = glm::normalize(h.derivative(t));
+  const Vec3 eu = vol.eval(1, uv0.y, t) - vol.eval(0, uv0.y, t);
+  const Vec3 n1 = glm::normalize(eu - glm::dot(eu, tau) * tau), n2 = glm::cross(tau, n1);
+  const Vec3 off = p - h.eval(t);
+  *along = glm::dot(off, tau) / w0;
+  return Vec2(glm::dot(off, n1), glm::dot(off, n2)) / w0;
 }
 
 /// Arc length of the straight hair at uv from its root to volume parameter t.
@@ -152,27 +145,32 @@ TEST(Curl, StrandsStayInsideTheirVolumeInflatedByTheAmplitude) {
   const hair::Strands s = hair::make_strands(st, few(240), 3, 0.25f);
   ASSERT_EQ(s.size(), 240u);
   const float bound = curl.amplitude + frizz.amount;  // |helix| + |frizz| (B-spline hull)
-  float worst_uv = 0, worst_dist = 0;
+  float worst = 0, worst_along = 0, worst_box = 0;
   for (size_t h = 0; h < s.size(); ++h) {
     ASSERT_TRUE(s.is_curled(h));
     const CurlyVolume& vol = st.volumes[s.volume[h]];
+    const float w0 = hair::curl_width(vol);
+    Bounds3 hull = vol.bounds();  // the control points' box
     const BezierChain c = s.chain(h);
     const int n = c.segments();
     for (int i = 0; i <= 8 * n; ++i) {
       const float pos = float(i) / float(8 * n);
-      const float t = s.volume_t(h, pos * float(n));
-      float dist;
-      const Vec2 uv = inverse_uv(vol, c.eval(pos), t, s.uv_at(h, pos * float(n)), &dist);
-      const Vec2 out = glm::max(-uv, uv - Vec2(1));  // how far outside [0,1]^2
-      worst_uv = std::max({worst_uv, out.x, out.y});
-      worst_dist = std::max(worst_dist, dist);
+      const Vec3 p = c.eval(pos);
+      float along;
+      // The distance from the straight hair (inside the volume) across the fibre.
+      const Vec2 d = frame_offset(vol, s.uv[h], s.volume_t(h, pos * float(n)), p, w0, &along);
+      worst = std::max(worst, glm::length(d));
+      worst_along = std::max(worst_along, std::fabs(along));
+      const Vec3 out = glm::max(hull.lo - p, p - hull.hi);
+      worst_box = std::max({worst_box, out.x / w0, out.y / w0, out.z / w0});
     }
   }
-  EXPECT_LE(worst_uv, bound + 1e-3f) << "beyond the volume inflated by amplitude + frizz";
-  EXPECT_GT(worst_uv, 0.5f * bound) << "the offset should reach well outside the volume";
-  // The Béziers lie on the volume's cross-sections (the fit's error, in world units,
-  // against cross-sections 0.08 to 0.18 wide).
-  EXPECT_LT(worst_dist, 2e-4f);
+  EXPECT_LE(worst, bound + 1e-3f) << "beyond the volume inflated by amplitude + frizz";
+  EXPECT_LE(worst_box, bound + 1e-3f) << "beyond the volume's hull inflated likewise";
+  EXPECT_GT(worst, 0.7f * bound) << "the offset should reach near its bound";
+  // The offset lies across the fibre: what is left along it is the fit's parametric
+  // error (a point of the Bézier at a slightly different t), under 1% of the width.
+  EXPECT_LT(worst_along, 1e-2f);
 }
 
 TEST(Curl, ChainsAreC1AtEveryKnot) {
@@ -204,9 +202,10 @@ TEST(Curl, FrequencyAndAmplitudeAreMeasurableFromTheCurve) {
     const BezierChain c = s.chain(h);
     const int n = c.segments();
     const float total = straight_length(vol, uv0, 1.0f);
-    // Sample the output curve, measure its offset from the straight hair in (u, v),
-    // and fit the unwrapped angle against the straight hair's arc length where the
-    // ramp is done.
+    const float w0 = hair::curl_width(vol);
+    // Sample the output curve, measure its offset from the straight hair across the
+    // fibre, and fit the unwrapped angle against the straight hair's arc length where
+    // the ramp is done.
     double sl = 0, sa = 0, sll = 0, sla = 0, rsum = 0, rmax_dev = 0;
     int cnt = 0;
     float prev_angle = 0, unwrap = 0;
@@ -215,8 +214,8 @@ TEST(Curl, FrequencyAndAmplitudeAreMeasurableFromTheCurve) {
       const float pos = float(i) / float(6 * n), t = s.volume_t(h, pos * float(n));
       const float L = straight_length(vol, uv0, t);
       if (L < 1.05f * curl.ramp * total) continue;
-      float dist;
-      const Vec2 d = inverse_uv(vol, c.eval(pos), t, s.uv_at(h, pos * float(n)), &dist) - uv0;
+      float along;
+      const Vec2 d = frame_offset(vol, uv0, t, c.eval(pos), w0, &along);
       const float angle = std::atan2(d.y, d.x);
       if (!first) {
         float step = angle - prev_angle;

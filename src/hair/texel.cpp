@@ -81,10 +81,60 @@ void face_roots(const TexelFaces& tf, int f, const Vec3& dir, float a, float b, 
 
 }  // namespace
 
-std::vector<StraightTexel> straight_texels(const style::Styled& st, float tolerance) {
-  std::vector<StraightTexel> out;
+std::vector<StraightTexel> straight_texels_of(const std::vector<CurlyVolume>& volumes,
+                                              float tolerance);
+
+std::vector<float> texel_inflation(const style::Styled& st) {
+  std::vector<float> k(st.volumes.size(), 1.0f);
   for (size_t v = 0; v < st.volumes.size(); ++v) {
+    const style::Curl curl = v < st.volume_curl.size() ? st.volume_curl[v] : style::Curl{};
+    const style::Frizz frizz = v < st.volume_frizz.size() ? st.volume_frizz[v] : style::Frizz{};
+    const float a =
+        (curl.active() ? curl.amplitude : 0.0f) + (frizz.active() ? frizz.amount : 0.0f);
+    if (!(a > 0)) continue;
     const CurlyVolume& vol = st.volumes[v];
+    float mean = 0;
+    for (int i = 0; i <= 8; ++i) {
+      std::array<Vec3, 4> c;
+      for (size_t e = 0; e < 4; ++e) c[e] = vol.edge[e].eval(i / 8.0f);
+      mean += 0.25f *
+              (glm::length(c[1] - c[0]) + glm::length(c[3] - c[2]) + glm::length(c[2] - c[0]) +
+               glm::length(c[3] - c[1])) /
+              9.0f;
+    }
+    k[v] = 1 + 2 * a * curl_width(vol) / std::max(mean, 1e-6f);
+  }
+  return k;
+}
+
+std::vector<CurlyVolume> texel_volumes(const style::Styled& st) {
+  std::vector<CurlyVolume> out = st.volumes;
+  const std::vector<float> k = texel_inflation(st);
+  for (size_t v = 0; v < out.size(); ++v) {
+    if (k[v] == 1.0f) continue;
+    const CurlyVolume& vol = st.volumes[v];
+    for (size_t e = 0; e < 4; ++e) {
+      const float u = 0.5f + k[v] * (float(e & 1) - 0.5f), w = 0.5f + k[v] * (float(e >> 1) - 0.5f);
+      const std::array<float, 4> b = bilinear_weights(u, w);
+      for (size_t i = 0; i < vol.edge[e].points.size(); ++i) {
+        Vec3 p(0);
+        for (size_t c = 0; c < 4; ++c) p += b[c] * vol.edge[c].points[i];
+        out[v].edge[e].points[i] = p;
+      }
+    }
+  }
+  return out;
+}
+
+std::vector<StraightTexel> straight_texels(const style::Styled& styled, float tolerance) {
+  return straight_texels_of(texel_volumes(styled), tolerance);
+}
+
+std::vector<StraightTexel> straight_texels_of(const std::vector<CurlyVolume>& volumes,
+                                              float tolerance) {
+  std::vector<StraightTexel> out;
+  for (size_t v = 0; v < volumes.size(); ++v) {
+    const CurlyVolume& vol = volumes[v];
     auto corners_at = [&](float t) {
       std::array<Vec3, 4> c;
       for (int e = 0; e < 4; ++e) c[e] = vol.edge[e].eval(t);
@@ -272,7 +322,8 @@ size_t TexelSet::bytes() const {
     for (const BezierChain& e : v.edge) b += e.points.size() * sizeof(Vec3);
   for (const DensityMap& d : density)
     for (const auto& l : d.levels) b += l.size() * sizeof(float);
-  return b + (stretch.size() + spread.size()) * sizeof(stretch[0]);
+  return b + (stretch.size() + spread.size()) * sizeof(stretch[0]) +
+         inflation.size() * sizeof(float);
 }
 
 float TexelSet::extinction_scale(uint32_t k, const Vec3& uvs, Vec3* tangent) const {
@@ -327,14 +378,15 @@ void splat(std::vector<float>& g, int m, Vec2 uv, float w) {
 
 /// A curled hair's path into its volume's density map (each knot weighted by the t it
 /// spans), and its stretch and spread at t = i/16 into the sums (with the count of
-/// hairs alive there).
-void gather_curled(const Strands& strands, size_t h, const CurlyVolume& vol, std::vector<float>& g,
-                   int m, std::array<float, 17>& stretch, std::array<float, 17>& spread,
-                   std::array<uint32_t, 17>& alive) {
+/// hairs alive there). `inflation`: the texels' widening of the volume (texel_inflation).
+void gather_curled(const Strands& strands, size_t h, const CurlyVolume& vol, float inflation,
+                   std::vector<float>& g, int m, std::array<float, 17>& stretch,
+                   std::array<float, 17>& spread, std::array<uint32_t, 17>& alive) {
   const size_t n = (strands.offset[h + 1] - strands.offset[h] - 1) / 3;
   const Vec2* knots = &strands.knot_uv[strands.knot_first(h)];
   for (size_t j = 0; j <= n; ++j)
-    splat(g, m, knots[j], (j == 0 || j == n ? 0.5f : 1.0f) / float(n));
+    splat(g, m, Vec2(0.5f) + (knots[j] - Vec2(0.5f)) / inflation,
+          (j == 0 || j == n ? 0.5f : 1.0f) / float(n));
   const BezierChain c = strands.chain(h);
   const float end = strands.t_end[h];
   for (int i = 0; i <= 16; ++i) {
@@ -382,8 +434,11 @@ std::array<Vec4, 6> texel_hull(const StraightTexel& tx) {
 TexelSet make_texel_set(const style::Styled& styled, const Strands& strands, const HairParams& hair,
                         const TexelParams& params) {
   TexelSet ts;
-  ts.texels = straight_texels(styled, params.tolerance);
-  ts.volumes = styled.volumes;
+  // Curled strands: the texels widened to hold them (straight strands of the same
+  // style, as a test may make, keep the volumes as they are).
+  ts.volumes = strands.curled.empty() ? styled.volumes : texel_volumes(styled);
+  ts.texels = straight_texels_of(ts.volumes, params.tolerance);
+  if (!strands.curled.empty()) ts.inflation = texel_inflation(styled);
   ts.root_radius = hair.root_radius, ts.tip_radius = hair.tip_radius;
   ts.hairs = strands.size();
   const size_t nv = styled.volumes.size();
@@ -407,8 +462,8 @@ TexelSet make_texel_set(const style::Styled& styled, const Strands& strands, con
     if (vi >= nv) continue;
     ++count[vi];
     if (strands.is_curled(h))
-      gather_curled(strands, h, styled.volumes[vi], ts.density[vi].levels[0], m, stretch[vi],
-                    spread[vi], curled_alive[vi]);
+      gather_curled(strands, h, styled.volumes[vi], ts.inflation[vi], ts.density[vi].levels[0], m,
+                    stretch[vi], spread[vi], curled_alive[vi]);
     else
       splat(ts.density[vi].levels[0], m, strands.uv[h], 1.0f);
     float end = h < strands.t_end.size() ? strands.t_end[h] : 1.0f;

@@ -22,8 +22,18 @@ struct StraightTexel {
   std::array<Vec3, 8> corners;  ///< corners (u,v) = (0,0),(1,0),(0,1),(1,1) at t0, then at t1
 };
 
-/// Cuts every volume along t, adaptively, until each piece's four edges are
-/// straight within `tolerance` times its cross-section size.
+/// Per volume, how much its texels widen it for curled hair (style::Curl, Frizz): 1
+/// for a straight volume; for a curled one 1 + 2 w (amplitude + frizz amount) / its
+/// mean cross-section, w its root cross-section (hair::curl_width), so the texels
+/// hold the strands' offset where the volume keeps its root's width.
+std::vector<float> texel_inflation(const style::Styled& styled);
+/// The volumes the texels are cut from: each curled one widened about its centre by
+/// its inflation k, exactly: corners T(1/2 -+ k/2, 1/2 -+ k/2, t) (linear in the
+/// control points), so the widened volume at (u', v') is the volume at
+/// 1/2 + k (u' - 1/2), 1/2 + k (v' - 1/2).
+std::vector<CurlyVolume> texel_volumes(const style::Styled& styled);
+/// Cuts every volume (texel_volumes) along t, adaptively, until each piece's four
+/// edges are straight within `tolerance` times its cross-section size.
 std::vector<StraightTexel> straight_texels(const style::Styled& styled, float tolerance = 0.1f);
 /// The trilinear map of a straight texel: (u, v, s) -> world, with s = 0 at t0 and 1 at t1.
 Vec3 texel_point(const StraightTexel& tx, const Vec3& uvs);
@@ -94,6 +104,13 @@ struct TexelSet {
   /// fibre direction (1 straight), the mean of |dP/dt| / |dT/dt| over the hairs alive
   /// there; spread: the mean sine of the angle between them (0 straight).
   std::vector<std::array<float, 17>> stretch, spread;
+  /// Per volume, texel_inflation; empty when no hair curls.
+  std::vector<float> inflation;
+  /// A strand's (u, v) in its volume as the texels' (u, v) (of the widened volume).
+  Vec2 texel_uv(uint32_t volume, const Vec2& uv) const {
+    if (volume >= inflation.size()) return uv;
+    return Vec2(0.5f) + (uv - Vec2(0.5f)) / inflation[volume];
+  }
   float root_radius = 0, tip_radius = 0;
   size_t hairs = 0;
 

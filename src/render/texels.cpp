@@ -562,7 +562,8 @@ float TexelIntegrator::strand_visibility(size_t light, uint32_t volume, const Ve
   // the strand's own volume (see docs/TEXELS.md): a combed volume is a sheet a couple of
   // fibres thick, and the strands a camera sees lie on its outer face.
   Vec2 head;
-  const Vec3 c = cache_lookup(*it, cache_slot_[light], Vec3(uv.x, uv.y, s), &head);
+  const Vec2 tuv = ts.texel_uv(volume, uv);  // a curled volume's texels are widened
+  const Vec3 c = cache_lookup(*it, cache_slot_[light], Vec3(tuv.x, tuv.y, s), &head);
   // The head's shadow is traced where its edge crosses the cache cell (its corners
   // disagree); where all eight see the light, or none does, the cache answers.
   if (head.y <= 0) return 0.0f;

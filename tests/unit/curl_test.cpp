@@ -305,12 +305,25 @@ TEST(Curl, TexelsSeeTheCurl) {
   for (float x : a.density[0].levels[0]) sa += x;
   for (float x : b.density[0].levels[0]) sb += x;
   EXPECT_NEAR(sb, sa, 1e-3 * sa);
-  const auto& la = a.density[0].levels[0];
+  // The curled volume's texels are widened by 1 + 2 amplitude (the tube keeps its
+  // root's width), exactly enough to hold every knot of every curled hair.
+  EXPECT_TRUE(a.inflation.empty());
+  ASSERT_EQ(b.inflation.size(), 1u);
+  EXPECT_NEAR(b.inflation[0], 1 + 2 * curl.amplitude, 1e-4f);
+  EXPECT_NEAR(glm::length(b.texels[0].corners[1] - b.texels[0].corners[0]),
+              (1 + 2 * curl.amplitude) * w, 1e-5f);
+  float outside = 0;
+  for (const Vec2& uv : curled.knot_uv) {
+    const Vec2 tu = b.texel_uv(0, uv);
+    outside = std::max({outside, -tu.x, -tu.y, tu.x - 1, tu.y - 1});
+  }
+  EXPECT_LT(outside, 1e-3f);
+  EXPECT_GT(outside, -0.02f) << "the widening should be tight";
+  // The straight hairs fill the middle 1 / (1 + 2 amplitude) of the widened map; the
+  // curled ones reach its border cells.
   const auto& lb = b.density[0].levels[0];
-  const int m = a.density[0].size;
-  double centre_a = 0, centre_b = 0;
-  for (int y = m / 4; y < 3 * m / 4; ++y)
-    for (int x = m / 4; x < 3 * m / 4; ++x)
-      centre_a += la[size_t(y * m + x)], centre_b += lb[size_t(y * m + x)];
-  EXPECT_LT(centre_b, centre_a) << "curled hairs leave the middle of the map";
+  const int m = b.density[0].size;
+  double border = 0;
+  for (int x = 0; x < m; ++x) border += lb[size_t(x)] + lb[size_t((m - 1) * m + x)];
+  EXPECT_GT(border, 0.02 * sb);
 }

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <thread>
 
 #include "core/error.h"
 #include "core/rng.h"
@@ -301,6 +302,76 @@ Strands make_strands(const style::Styled& styled, const HairParams& params, uint
     }
   }
   return s;
+}
+
+namespace {
+
+/// keep_curls_outside for hair h; returns the knots it moved.
+size_t keep_outside(Strands& s, size_t h, const style::Styled& styled, const HeadDistance& head,
+                    float clearance) {
+  size_t moved = 0;
+  const size_t vi = s.volume[h];
+  const style::Curl curl = vi < styled.volume_curl.size() ? styled.volume_curl[vi] : style::Curl{};
+  const style::Frizz frizz =
+      vi < styled.volume_frizz.size() ? styled.volume_frizz[vi] : style::Frizz{};
+  // How deep a curled point can be: its offset from the un-curled hair, which is outside.
+  const float reach =
+      clearance + curl_width(styled.volumes[vi]) * ((curl.active() ? curl.amplitude : 0.0f) +
+                                                    (frizz.active() ? frizz.amount : 0.0f));
+  Vec3* p = &s.points[s.offset[h]];
+  const int n = int(s.offset[h + 1] - s.offset[h] - 1) / 3;
+  const Vec3 root = p[0];
+  for (int pass = 0; pass < 2; ++pass) {
+    size_t moved_here = 0;
+    for (int j = 1; j <= n; ++j) {
+      auto need = [&](const Vec3& x) {
+        return clearance * std::min(1.0f, glm::length(x - root) / 0.1f);
+      };
+      auto mid = [&](int k) {  // midpoint of piece k
+        return 0.125f * (p[3 * k] + 3.0f * p[3 * k + 1] + 3.0f * p[3 * k + 2] + p[3 * k + 3]);
+      };
+      const Vec3 m0 = mid(j - 1), m1 = j < n ? mid(j) : p[3 * j];
+      const float dm = std::max(glm::length(m0 - p[3 * j]), glm::length(m1 - p[3 * j]));
+      // Distance is 1-Lipschitz: a knot farther than reach + dm has its midpoints
+      // beyond `reach` too, so one query settles most knots.
+      const auto dk = head(p[3 * j], reach + dm);
+      if (!dk) continue;
+      Vec3 normal = dk->second;
+      float push = need(p[3 * j]) - dk->first;
+      for (const Vec3& x : {m0, m1}) {
+        if (dk->first - dm >= need(x) + 0.1f * dm) continue;  // that midpoint keeps it
+        const auto d = head(x, reach);
+        if (d && need(x) - d->first > push) push = need(x) - d->first, normal = d->second;
+      }
+      if (!(push > 0)) continue;
+      const Vec3 delta = push * normal;
+      p[3 * j] += delta;
+      p[3 * j - 1] += delta;
+      if (j < n) p[3 * j + 1] += delta;
+      ++moved_here;
+    }
+    moved += moved_here;
+    if (!moved_here) break;
+  }
+  return moved;
+}
+
+}  // namespace
+
+size_t keep_curls_outside(Strands& s, const style::Styled& styled, const HeadDistance& head,
+                          float clearance) {
+  // Hairs are independent (each moves only its own points): split them among threads;
+  // the result does not depend on how.
+  const size_t threads = std::max(1u, std::min(16u, std::thread::hardware_concurrency()));
+  std::vector<size_t> moved(threads, 0);
+  std::vector<std::thread> pool;
+  for (size_t t = 0; t < threads; ++t)
+    pool.emplace_back([&, t] {
+      for (size_t h = t; h < s.size(); h += threads)
+        if (s.is_curled(h)) moved[t] += keep_outside(s, h, styled, head, clearance);
+    });
+  for (std::thread& th : pool) th.join();
+  return std::accumulate(moved.begin(), moved.end(), size_t(0));
 }
 
 }  // namespace tressel::hair

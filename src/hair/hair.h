@@ -3,6 +3,9 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
+#include <optional>
+#include <utility>
 #include <vector>
 
 #include "core/bezier.h"
@@ -86,5 +89,19 @@ std::vector<uint32_t> allocate_by_area(const std::vector<float>& area, int count
 /// kMaxCurlSegments a hair. Inactive volumes take the straight path unchanged.
 Strands make_strands(const style::Styled& styled, const HairParams& params, uint64_t seed,
                      float tip = 0);
+
+/// The head seen from a point: its signed distance (negative inside) and the outward
+/// unit normal at the closest point, or nothing if the head is farther than `radius`.
+using HeadDistance =
+    std::function<std::optional<std::pair<float, Vec3>>(const Vec3& p, float radius)>;
+
+/// The curl moves strands off their volumes after the style's clearance passes, so a
+/// curled hair near the head can dip into it. Pushes each curled hair's knots (with
+/// their two handles, so the chain stays C1 and exact) out along the head normal until
+/// the knot and the midpoints of its two pieces keep `clearance` (ramping in from 0
+/// over the first 0.1 from the root, as the style's clearance does); two passes.
+/// Straight hairs are not touched. Returns the number of knots moved.
+size_t keep_curls_outside(Strands& s, const style::Styled& styled, const HeadDistance& head,
+                          float clearance);
 
 }  // namespace tressel::hair

@@ -113,6 +113,19 @@ Model build_model(const Scene& scene, accel::Device& device, Stage stage,
 
   t0 = std::chrono::steady_clock::now();
   m.strands = hair::make_strands(m.styled, scene.hair, scene.seed, scene.style.perturb.tip);
+  if (!m.strands.curled.empty()) {
+    // Curled strands leave their volumes: keep them outside the head (hair.h).
+    hair::keep_curls_outside(
+        m.strands, m.styled,
+        [&](const Vec3& p, float radius) -> std::optional<std::pair<float, Vec3>> {
+          Vec3 normal;
+          const std::optional<Vec3> c = query.closest_point_within(p, radius, nullptr, &normal);
+          if (!c) return std::nullopt;
+          const float d = glm::length(p - *c);
+          return std::make_pair(glm::dot(p - *c, normal) < 0 ? -d : d, normal);
+        },
+        0.5f * scene.style.clearance);
+  }
   m.hair_seconds = since(t0);
   m.phases.push_back({"hair", m.hair_seconds});
   return m;

@@ -6,7 +6,11 @@
 
 #include <cmath>
 #include <cstring>
+#include <fstream>
+#include <iterator>
 
+#include "accel/accel.h"
+#include "hair/export.h"
 #include "hair/hair.h"
 #include "hair/texel.h"
 #include "scene/model.h"
@@ -326,4 +330,73 @@ TEST(Curl, TexelsSeeTheCurl) {
   double border = 0;
   for (int x = 0; x < m; ++x) border += lb[size_t(x)] + lb[size_t((m - 1) * m + x)];
   EXPECT_GT(border, 0.02 * sb);
+}
+
+TEST(Curl, EveryExportTakesTheLongerChains) {
+  style::Curl curl;
+  curl.amplitude = 0.5f, curl.frequency = 5;
+  const hair::Strands s = hair::make_strands(tubes(curl, {}), few(12), 4, 0.25f);
+  ASSERT_GT(s.segments(), 12u * 40u);
+  const std::string dir = ::testing::TempDir();
+  auto read = [](const std::string& p) {
+    std::ifstream f(p);
+    return std::string(std::istreambuf_iterator<char>(f), {});
+  };
+  auto count = [](const std::string& text, const std::string& what) {
+    size_t n = 0;
+    for (size_t i = text.find(what); i != std::string::npos; i = text.find(what, i + 1)) ++n;
+    return n;
+  };
+  const std::string ply = dir + "/curl.ply", pbrt = dir + "/curl.pbrt", txt = dir + "/curl.txt",
+                    usd = dir + "/curl.usda", cy = dir + "/curl.hair";
+  for (const std::string& p : {ply, pbrt, txt, usd, cy})
+    hair::write_strands(p, hair::format_for(p), s, 4);
+  EXPECT_NE(read(ply).find("element vertex " + std::to_string(s.points.size()) + "\n"),
+            std::string::npos);
+  EXPECT_EQ(count(read(pbrt), "\nShape \"curve\""), s.segments());
+  EXPECT_EQ(count(read(txt), "\n\n"), s.segments());
+  EXPECT_NE(read(usd).find("curveVertexCounts = [" + std::to_string(s.offset[1] - s.offset[0])),
+            std::string::npos);
+  const hair::Polylines p = hair::read_cyhair(cy);
+  ASSERT_EQ(p.counts.size(), s.size());
+  size_t first = 0;
+  for (size_t h = 0; h < s.size(); ++h) {
+    const uint32_t n = (s.offset[h + 1] - s.offset[h] - 1) / 3;
+    EXPECT_EQ(p.counts[h], 4 * n + 1);
+    EXPECT_LT(glm::length(p.points[first] - s.points[s.offset[h]]), 1e-6f);
+    EXPECT_LT(glm::length(p.points[first + p.counts[h] - 1] - s.points[s.offset[h + 1] - 1]),
+              1e-5f);
+    first += p.counts[h];
+  }
+}
+
+TEST(Curl, CurlyHairSceneStaysOutsideTheHead) {
+  // The curl moves strands off their volumes after the clearance passes; the scene's
+  // wider clearance (0.05) must keep every curled strand out of the head.
+  scene::Scene sc = scene::load_scene(std::string(TRESSEL_SOURCE_DIR) + "/scenes/curly_hair.json");
+  sc.hair.count = 4000;
+  accel::Device device;
+  const scene::Model m = scene::build_model(sc, device);
+  accel::MeshQuery q(device, m.head);
+  size_t inside = 0, n = 0;
+  float worst = INFINITY, kink = 0;
+  for (size_t h = 0; h < m.strands.size(); ++h) {
+    ASSERT_TRUE(m.strands.is_curled(h));
+    const BezierChain c = m.strands.chain(h);
+    for (int k = 1; k < c.segments(); ++k) {  // the push keeps the chain C1
+      const Vec3 in = c.points[size_t(3 * k)] - c.points[size_t(3 * k - 1)];
+      const Vec3 out = c.points[size_t(3 * k + 1)] - c.points[size_t(3 * k)];
+      kink = std::max(kink, glm::length(in - out) / std::max(glm::length(in), 1e-9f));
+    }
+    for (int k = 0; k <= 4 * c.segments(); ++k) {
+      const Vec3 x = c.eval(float(k) / float(4 * c.segments()));
+      if (glm::length(x - c.points[0]) < 0.1f) continue;  // the root ramp
+      const float d = q.signed_distance(x);
+      worst = std::min(worst, d);
+      inside += d < 0;
+      ++n;
+    }
+  }
+  EXPECT_EQ(inside, 0u) << inside << " of " << n << " samples inside the head; deepest " << worst;
+  EXPECT_LT(kink, 1e-3f);
 }

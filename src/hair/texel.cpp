@@ -85,6 +85,7 @@ std::vector<StraightTexel> straight_texels_of(const std::vector<CurlyVolume>& vo
                                               float tolerance);
 
 std::vector<float> texel_inflation(const style::Styled& st) {
+  constexpr float kMaxWidening = 3.0f;
   std::vector<float> k(st.volumes.size(), 1.0f);
   for (size_t v = 0; v < st.volumes.size(); ++v) {
     const style::Curl curl = v < st.volume_curl.size() ? st.volume_curl[v] : style::Curl{};
@@ -102,7 +103,8 @@ std::vector<float> texel_inflation(const style::Styled& st) {
                glm::length(c[3] - c[1])) /
               9.0f;
     }
-    k[v] = 1 + 2 * a * curl_width(vol) / std::max(mean, 1e-6f);
+    // Bounded where a volume narrows to a sliver: its texels would balloon.
+    k[v] = 1 + 2 * a * std::clamp(curl_width(vol) / std::max(mean, 1e-6f), 0.25f, kMaxWidening);
   }
   return k;
 }

@@ -25,7 +25,8 @@ struct StraightTexel {
 /// Per volume, how much its texels widen it for curled hair (style::Curl, Frizz): 1
 /// for a straight volume; for a curled one 1 + 2 w (amplitude + frizz amount) / its
 /// mean cross-section, w its root cross-section (hair::curl_width), so the texels
-/// hold the strands' offset where the volume keeps its root's width.
+/// hold the strands' offset where the volume keeps its root's width (w / mean is
+/// clamped to [0.25, 3], so a volume narrowing to a sliver does not balloon).
 std::vector<float> texel_inflation(const style::Styled& styled);
 /// The volumes the texels are cut from: each curled one widened about its centre by
 /// its inflation k, exactly: corners T(1/2 -+ k/2, 1/2 -+ k/2, t) (linear in the

@@ -79,7 +79,11 @@ const std::string& default_scene_json() {
       "default": {
         "length": 1.15,
         "length_variation": 0.06,
-        "density": 1.0
+        "density": 1.0,
+        // curl: a helix across each strand (amplitude in root cross-sections, frequency in
+        // turns per unit length); frizz: a seeded smooth offset (docs/STYLING.md)
+        "curl": { "amplitude": 0.0, "frequency": 0.0, "ramp": 0.2, "phase_spread": 0.15 },
+        "frizz": { "amount": 0.0, "frequency": 2.0 }
       },
       "top_front_left": {
         "length": 0.95

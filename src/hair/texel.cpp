@@ -316,10 +316,50 @@ float DensityMap::lookup(float u, float v, float level) const {
   return f > 0 && l0 < max_level() ? a + f * (at(l0 + 1) - a) : a;
 }
 
+float HairEnds::alive(float u, float v, float t) const {
+  const float x = t - b * u - c * v;
+  if (x <= r0) return survival[0];
+  if (x > r1) return 0.0f;
+  const float f = (x - r0) / (r1 - r0) * 16.0f;  // r1 > r0 here
+  const int i = std::min(int(f), 15);
+  return survival[size_t(i)] + (f - float(i)) * (survival[size_t(i) + 1] - survival[size_t(i)]);
+}
+
+HairEnds HairEnds::fit(const std::vector<Vec3>& p) {
+  HairEnds e;
+  if (p.empty()) return e;
+  // Least squares t_end = a + b u + c v, by the normal equations about the means.
+  const double n = double(p.size());
+  glm::dvec3 mean(0);
+  for (const Vec3& q : p) mean += glm::dvec3(q) / n;
+  double suu = 0, suv = 0, svv = 0, sut = 0, svt = 0, stt = 0;
+  for (const Vec3& q : p) {
+    const glm::dvec3 d = glm::dvec3(q) - mean;
+    suu += d.x * d.x, suv += d.x * d.y, svv += d.y * d.y;
+    sut += d.x * d.z, svt += d.y * d.z, stt += d.z * d.z;
+  }
+  const double det = suu * svv - suv * suv;
+  if (stt > 1e-12 && det > 1e-9 * n * n) {
+    e.b = float((sut * svv - svt * suv) / det);
+    e.c = float((svt * suu - sut * suv) / det);
+  }
+  std::vector<float> r(p.size());
+  for (size_t i = 0; i < p.size(); ++i) r[i] = p[i].z - e.b * p[i].x - e.c * p[i].y;
+  std::sort(r.begin(), r.end());
+  e.r0 = r.front(), e.r1 = r.back();
+  for (int i = 0; i <= 16; ++i) {
+    // The fraction of residuals at or beyond the sample (the last one: the longest hairs).
+    const float x = e.r1 > e.r0 ? e.r0 + (e.r1 - e.r0) * float(i) / 16.0f : e.r0;
+    const auto first = std::lower_bound(r.begin(), r.end(), x - 1e-6f);
+    e.survival[size_t(i)] = float(r.end() - first) / float(r.size());
+  }
+  return e;
+}
+
 size_t TexelSet::bytes() const {
   size_t b = texels.size() * (sizeof(StraightTexel) + sizeof(Bounds3) + sizeof(float)) +
              hulls.size() * sizeof(hulls[0]) +
-             volumes.size() * (sizeof(CurlyVolume) + sizeof(survival[0]) + sizeof(Vec3));
+             volumes.size() * (sizeof(CurlyVolume) + sizeof(HairEnds) + sizeof(Vec3));
   for (const CurlyVolume& v : volumes)
     for (const BezierChain& e : v.edge) b += e.points.size() * sizeof(Vec3);
   for (const DensityMap& d : density)
@@ -328,28 +368,33 @@ size_t TexelSet::bytes() const {
          inflation.size() * sizeof(float);
 }
 
-float TexelSet::extinction_scale(uint32_t k, const Vec3& uvs, Vec3* tangent) const {
+TexelSet::FibreTerms TexelSet::fibre_terms(uint32_t k, const Vec3& uvs, Vec3* tangent) const {
   const StraightTexel& tx = texels[k];
   const uint32_t vi = tx.volume;
   const float t = tx.t0 + uvs.z * (tx.t1 - tx.t0);
-  Vec3 T = volumes[vi].tangent(uvs.x, uvs.y, t);
+  const CurlyVolume& vol = volumes[vi];
+  Vec3 T = vol.tangent(uvs.x, uvs.y, t);
   float len = glm::length(T);
-  auto J = texel_jacobian(tx, uvs);
-  *tangent = len > 0 ? T / len : glm::normalize(J[2]);
-  // Hairs per unit area perpendicular to the fibres: the (u,v) density divided by
-  // the volume element (Pu x Pv) . T.
-  float area = std::fabs(glm::dot(glm::cross(J[0], J[1]), *tangent));
-  float st = std::clamp(t, 0.0f, 1.0f) * 16.0f;
-  int i = std::min(int(st), 15);
-  const auto& S = survival[vi];
-  float alive = S[size_t(i)] + (st - i) * (S[size_t(i) + 1] - S[size_t(i)]);
+  *tangent = len > 0 ? T / len : glm::normalize(texel_jacobian(tx, uvs)[2]);
+  // Hairs per unit area perpendicular to the fibres: the (u,v) density divided by the
+  // volume's element (Pu x Pv) . T. The volume is bilinear across, so Pu and Pv are
+  // exact differences of its sides. (The straight texel's own Jacobian is not: its
+  // cross-section may lean against the true tangent, and the area then vanishes.)
+  const Vec3 Pu = vol.eval(1, uvs.y, t) - vol.eval(0, uvs.y, t);
+  const Vec3 Pv = vol.eval(uvs.x, 1, t) - vol.eval(uvs.x, 0, t);
+  const float alive = vi < ends.size() ? ends[vi].alive(uvs.x, uvs.y, t) : 1.0f;
   float r = root_radius + (tip_radius - root_radius) * t;
-  float stretched = 1.0f;
+  float stretched = 1.0f;  // curled fibres: their length per unit of the volume's
   if (vi < stretch.size()) {
+    const float st = std::clamp(t, 0.0f, 1.0f) * 16.0f;
+    const int i = std::min(int(st), 15);
     const auto& L = stretch[vi];
-    stretched = L[size_t(i)] + (st - i) * (L[size_t(i) + 1] - L[size_t(i)]);
+    stretched = L[size_t(i)] + (st - float(i)) * (L[size_t(i) + 1] - L[size_t(i)]);
   }
-  return 2.0f * r * alive * stretched / std::max(area, 1e-12f);
+  const float hairs = vi < volume_hairs.size() ? float(volume_hairs[vi]) : 0.0f;
+  const float packed = hairs * alive * 4.0f * r * r;
+  return {2.0f * r * alive * stretched,
+          std::max({std::fabs(glm::dot(glm::cross(Pu, Pv), *tangent)), packed, 1e-12f})};
 }
 
 float TexelSet::spread_at(uint32_t k, const Vec3& uvs) const {
@@ -452,13 +497,12 @@ TexelSet make_texel_set(const style::Styled& styled, const Strands& strands, con
     for (int s = m; s >= 1; s /= 2) d.levels.emplace_back(size_t(s) * s, 0.0f);
   }
   std::vector<uint32_t> count(nv, 0);
-  std::vector<std::array<uint32_t, 17>> reach(nv);
-  for (auto& r : reach) r.fill(0);
   const bool curls = !strands.curled.empty();
   std::vector<std::array<float, 17>> stretch(curls ? nv : 0), spread(curls ? nv : 0);
   std::vector<std::array<uint32_t, 17>> curled_alive(curls ? nv : 0);
   for (size_t vi = 0; curls && vi < nv; ++vi)
     stretch[vi].fill(0), spread[vi].fill(0), curled_alive[vi].fill(0);
+  std::vector<std::vector<Vec3>> uv_end(nv);
   for (size_t h = 0; h < strands.size(); ++h) {
     uint32_t vi = strands.volume[h];
     if (vi >= nv) continue;
@@ -468,11 +512,12 @@ TexelSet make_texel_set(const style::Styled& styled, const Strands& strands, con
                     stretch[vi], spread[vi], curled_alive[vi]);
     else
       splat(ts.density[vi].levels[0], m, strands.uv[h], 1.0f);
-    float end = h < strands.t_end.size() ? strands.t_end[h] : 1.0f;
-    for (int i = 0; i <= 16; ++i)
-      if (end >= i / 16.0f - 1e-6f) ++reach[vi][size_t(i)];
+    // Where it ends, at its root's (u, v) in the texels' volume (widened when curled).
+    const float end = h < strands.t_end.size() ? strands.t_end[h] : 1.0f;
+    uv_end[vi].push_back(Vec3(ts.texel_uv(vi, strands.uv[h]), end));
   }
-  ts.survival.resize(nv);
+  ts.volume_hairs = count;
+  ts.ends.resize(nv);
   ts.color.resize(nv, Vec3(-1));
   for (size_t vi = 0; vi < nv; ++vi) {
     DensityMap& d = ts.density[vi];
@@ -486,8 +531,7 @@ TexelSet make_texel_set(const style::Styled& styled, const Strands& strands, con
               (f[size_t(2 * y * 2 * s + 2 * x)] + f[size_t(2 * y * 2 * s + 2 * x + 1)] +
                f[size_t((2 * y + 1) * 2 * s + 2 * x)] + f[size_t((2 * y + 1) * 2 * s + 2 * x + 1)]);
     }
-    for (int i = 0; i <= 16; ++i)
-      ts.survival[vi][size_t(i)] = count[vi] ? float(reach[vi][size_t(i)]) / count[vi] : 0.0f;
+    ts.ends[vi] = HairEnds::fit(uv_end[vi]);
     if (vi < styled.volume_color.size()) ts.color[vi] = styled.volume_color[vi];
     for (size_t i = 0; curls && i < 17; ++i) {
       const uint32_t a = curled_alive[vi][i];

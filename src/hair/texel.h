@@ -81,6 +81,20 @@ struct DensityMap {
   int max_level() const { return int(levels.size()) - 1; }
 };
 
+/// Where a curly volume's hairs end: t_end ~ a + b u + c v, the least-squares plane
+/// through the hairs' ends (a cut is slanted across a volume: the fringe's angle cut
+/// ends the hairs of one side earlier), and the survival of the residuals t_end - b u -
+/// c v (the uneven tips), tabulated over their range [r0, r1].
+struct HairEnds {
+  float b = 0, c = 0;
+  float r0 = 1, r1 = 1;
+  std::array<float, 17> survival{};  ///< fraction of the residuals >= r0 + i (r1 - r0) / 16
+  /// The fraction of the hairs at (u, v) that reach t.
+  float alive(float u, float v, float t) const;
+  /// Fits the plane and the residuals' survival to the hairs' (u, v) and ends.
+  static HairEnds fit(const std::vector<Vec3>& uv_end);
+};
+
 struct TexelParams {
   float tolerance = 0.1f;      ///< straightness, relative to the cross-section (METHOD §5)
   int density_resolution = 8;  ///< M of the density maps (rounded up to a power of two)
@@ -96,10 +110,9 @@ struct TexelSet {
   /// than the box for the gather)
   std::vector<std::array<Vec4, 6>> hulls;
   std::vector<CurlyVolume> volumes;
-  std::vector<DensityMap> density;              ///< per volume
-  std::vector<std::array<float, 17>> survival;  ///< per volume: fraction of its hairs reaching
-                                                ///< t = i/16 (uneven tips)
-  std::vector<Vec3> color;                      ///< per volume albedo; negative: the material's
+  std::vector<DensityMap> density;  ///< per volume
+  std::vector<HairEnds> ends;       ///< per volume: which hairs reach t where
+  std::vector<Vec3> color;          ///< per volume albedo; negative: the material's
   /// Curled hair (style::Curl, style::Frizz), per volume at t = i/16; empty when no
   /// hair curls. stretch: the fibres' length per unit length of the volume's own
   /// fibre direction (1 straight), the mean of |dP/dt| / |dT/dt| over the hairs alive
@@ -118,9 +131,19 @@ struct TexelSet {
   size_t size() const { return texels.size(); }
   /// Bytes held (for the benchmark's memory figures).
   size_t bytes() const;
-  /// What multiplies the (u, v) density into the extinction at uvs: 2 r(t) alive(t)
-  /// stretch(t) / |(Pu x Pv) . T|; the unit tangent goes to *tangent.
-  float extinction_scale(uint32_t texel, const Vec3& uvs, Vec3* tangent) const;
+  /// The two factors of what multiplies the (u, v) density into the extinction at uvs of
+  /// a texel: the fibre width 2 r(t) alive(t) stretch(t) (curled fibres are longer than
+  /// their volume) over the curly volume's own cross-section element |(Pu x Pv) . T|
+  /// (the world area per unit (u, v) across the fibres, where the strands really lie).
+  /// The area is floored where the volume pinches: a cross-section cannot hold its
+  /// hairs closer than side by side. The unit tangent goes to *tangent.
+  struct FibreTerms {
+    float width = 0;  ///< 2 r(t) alive(t) stretch(t)
+    float area = 0;   ///< |(Pu x Pv) . T|, at least hairs x (2 r)^2
+  };
+  FibreTerms fibre_terms(uint32_t texel, const Vec3& uvs, Vec3* tangent) const;
+  /// Per volume: its number of hairs (for the area's floor).
+  std::vector<uint32_t> volume_hairs;
   /// The curled fibres' spread about the tangent at uvs of the texel (0 straight).
   float spread_at(uint32_t texel, const Vec3& uvs) const;
 };

@@ -302,9 +302,9 @@ TEST(Curl, TexelsSeeTheCurl) {
   Vec3 tan;
   hair::TexelSet b_straight = b;
   b_straight.stretch.clear();
-  EXPECT_NEAR(
-      b.extinction_scale(0, Vec3(0.5f), &tan) / b_straight.extinction_scale(0, Vec3(0.5f), &tan),
-      std::sqrt(1 + ta * ta), 0.01f);
+  const auto fc = b.fibre_terms(0, Vec3(0.5f), &tan),
+             fs = b_straight.fibre_terms(0, Vec3(0.5f), &tan);
+  EXPECT_NEAR((fc.width / fc.area) / (fs.width / fs.area), std::sqrt(1 + ta * ta), 0.01f);
   double sa = 0, sb = 0;
   for (float x : a.density[0].levels[0]) sa += x;
   for (float x : b.density[0].levels[0]) sb += x;

@@ -81,10 +81,62 @@ void face_roots(const TexelFaces& tf, int f, const Vec3& dir, float a, float b, 
 
 }  // namespace
 
-std::vector<StraightTexel> straight_texels(const style::Styled& st, float tolerance) {
-  std::vector<StraightTexel> out;
+std::vector<StraightTexel> straight_texels_of(const std::vector<CurlyVolume>& volumes,
+                                              float tolerance);
+
+std::vector<float> texel_inflation(const style::Styled& st) {
+  constexpr float kMaxWidening = 3.0f;
+  std::vector<float> k(st.volumes.size(), 1.0f);
   for (size_t v = 0; v < st.volumes.size(); ++v) {
+    const style::Curl curl = v < st.volume_curl.size() ? st.volume_curl[v] : style::Curl{};
+    const style::Frizz frizz = v < st.volume_frizz.size() ? st.volume_frizz[v] : style::Frizz{};
+    const float a =
+        (curl.active() ? curl.amplitude : 0.0f) + (frizz.active() ? frizz.amount : 0.0f);
+    if (!(a > 0)) continue;
     const CurlyVolume& vol = st.volumes[v];
+    float mean = 0;
+    for (int i = 0; i <= 8; ++i) {
+      std::array<Vec3, 4> c;
+      for (size_t e = 0; e < 4; ++e) c[e] = vol.edge[e].eval(i / 8.0f);
+      mean += 0.25f *
+              (glm::length(c[1] - c[0]) + glm::length(c[3] - c[2]) + glm::length(c[2] - c[0]) +
+               glm::length(c[3] - c[1])) /
+              9.0f;
+    }
+    // Bounded where a volume narrows to a sliver: its texels would balloon.
+    k[v] = 1 + 2 * a * std::clamp(curl_width(vol) / std::max(mean, 1e-6f), 0.25f, kMaxWidening);
+  }
+  return k;
+}
+
+std::vector<CurlyVolume> texel_volumes(const style::Styled& st) {
+  std::vector<CurlyVolume> out = st.volumes;
+  const std::vector<float> k = texel_inflation(st);
+  for (size_t v = 0; v < out.size(); ++v) {
+    if (k[v] == 1.0f) continue;
+    const CurlyVolume& vol = st.volumes[v];
+    for (size_t e = 0; e < 4; ++e) {
+      const float u = 0.5f + k[v] * (float(e & 1) - 0.5f), w = 0.5f + k[v] * (float(e >> 1) - 0.5f);
+      const std::array<float, 4> b = bilinear_weights(u, w);
+      for (size_t i = 0; i < vol.edge[e].points.size(); ++i) {
+        Vec3 p(0);
+        for (size_t c = 0; c < 4; ++c) p += b[c] * vol.edge[c].points[i];
+        out[v].edge[e].points[i] = p;
+      }
+    }
+  }
+  return out;
+}
+
+std::vector<StraightTexel> straight_texels(const style::Styled& styled, float tolerance) {
+  return straight_texels_of(texel_volumes(styled), tolerance);
+}
+
+std::vector<StraightTexel> straight_texels_of(const std::vector<CurlyVolume>& volumes,
+                                              float tolerance) {
+  std::vector<StraightTexel> out;
+  for (size_t v = 0; v < volumes.size(); ++v) {
+    const CurlyVolume& vol = volumes[v];
     auto corners_at = [&](float t) {
       std::array<Vec3, 4> c;
       for (int e = 0; e < 4; ++e) c[e] = vol.edge[e].eval(t);
@@ -312,7 +364,8 @@ size_t TexelSet::bytes() const {
     for (const BezierChain& e : v.edge) b += e.points.size() * sizeof(Vec3);
   for (const DensityMap& d : density)
     for (const auto& l : d.levels) b += l.size() * sizeof(float);
-  return b;
+  return b + (stretch.size() + spread.size()) * sizeof(stretch[0]) +
+         inflation.size() * sizeof(float);
 }
 
 TexelSet::FibreTerms TexelSet::fibre_terms(uint32_t k, const Vec3& uvs, Vec3* tangent) const {
@@ -331,11 +384,74 @@ TexelSet::FibreTerms TexelSet::fibre_terms(uint32_t k, const Vec3& uvs, Vec3* ta
   const Vec3 Pv = vol.eval(uvs.x, 1, t) - vol.eval(uvs.x, 0, t);
   const float alive = vi < ends.size() ? ends[vi].alive(uvs.x, uvs.y, t) : 1.0f;
   float r = root_radius + (tip_radius - root_radius) * t;
+  float stretched = 1.0f;  // curled fibres: their length per unit of the volume's
+  if (vi < stretch.size()) {
+    const float st = std::clamp(t, 0.0f, 1.0f) * 16.0f;
+    const int i = std::min(int(st), 15);
+    const auto& L = stretch[vi];
+    stretched = L[size_t(i)] + (st - float(i)) * (L[size_t(i) + 1] - L[size_t(i)]);
+  }
   const float hairs = vi < volume_hairs.size() ? float(volume_hairs[vi]) : 0.0f;
   const float packed = hairs * alive * 4.0f * r * r;
-  return {2.0f * r * alive,
+  return {2.0f * r * alive * stretched,
           std::max({std::fabs(glm::dot(glm::cross(Pu, Pv), *tangent)), packed, 1e-12f})};
 }
+
+float TexelSet::spread_at(uint32_t k, const Vec3& uvs) const {
+  const StraightTexel& tx = texels[k];
+  if (tx.volume >= spread.size()) return 0.0f;
+  const float st = std::clamp(tx.t0 + uvs.z * (tx.t1 - tx.t0), 0.0f, 1.0f) * 16.0f;
+  const int i = std::min(int(st), 15);
+  const auto& S = spread[tx.volume];
+  return S[size_t(i)] + (st - i) * (S[size_t(i) + 1] - S[size_t(i)]);
+}
+
+namespace {
+
+/// Splats weight `w` (hairs) at (u, v) bilinearly onto the cell centres of an m x m
+/// map; weight beyond the border stays in the edge cells.
+void splat(std::vector<float>& g, int m, Vec2 uv, float w) {
+  float x = std::clamp(uv.x * m - 0.5f, 0.0f, float(m - 1)),
+        y = std::clamp(uv.y * m - 0.5f, 0.0f, float(m - 1));
+  int x0 = std::min(int(x), m - 1), y0 = std::min(int(y), m - 1);
+  int x1 = std::min(x0 + 1, m - 1), y1 = std::min(y0 + 1, m - 1);
+  float fx = x - x0, fy = y - y0;
+  w *= float(m) * float(m);  // per unit (u,v) area
+  g[size_t(y0 * m + x0)] += (1 - fx) * (1 - fy) * w;
+  g[size_t(y0 * m + x1)] += fx * (1 - fy) * w;
+  g[size_t(y1 * m + x0)] += (1 - fx) * fy * w;
+  g[size_t(y1 * m + x1)] += fx * fy * w;
+}
+
+/// A curled hair's path into its volume's density map (each knot weighted by the t it
+/// spans), and its stretch and spread at t = i/16 into the sums (with the count of
+/// hairs alive there). `inflation`: the texels' widening of the volume (texel_inflation).
+void gather_curled(const Strands& strands, size_t h, const CurlyVolume& vol, float inflation,
+                   std::vector<float>& g, int m, std::array<float, 17>& stretch,
+                   std::array<float, 17>& spread, std::array<uint32_t, 17>& alive) {
+  const size_t n = (strands.offset[h + 1] - strands.offset[h] - 1) / 3;
+  const Vec2* knots = &strands.knot_uv[strands.knot_first(h)];
+  for (size_t j = 0; j <= n; ++j)
+    splat(g, m, Vec2(0.5f) + (knots[j] - Vec2(0.5f)) / inflation,
+          (j == 0 || j == n ? 0.5f : 1.0f) / float(n));
+  const BezierChain c = strands.chain(h);
+  const float end = strands.t_end[h];
+  for (int i = 0; i <= 16; ++i) {
+    const float t = i / 16.0f;
+    if (t > end + 1e-6f) break;
+    const float pos = std::min(t / end, 1.0f);  // chain parameter
+    const Vec3 dp = c.derivative(pos) / end;
+    const Vec2 uv = strands.uv_at(h, pos * float(n));
+    const Vec3 dt = vol.tangent(uv.x, uv.y, t);
+    const float lp = glm::length(dp), lt = glm::length(dt);
+    if (!(lp > 0 && lt > 0)) continue;
+    stretch[size_t(i)] += lp / lt;
+    spread[size_t(i)] += std::min(1.0f, glm::length(glm::cross(dp, dt)) / (lp * lt));
+    ++alive[size_t(i)];
+  }
+}
+
+}  // namespace
 
 std::array<Vec4, 6> texel_hull(const StraightTexel& tx) {
   const auto& c = tx.corners;
@@ -365,8 +481,11 @@ std::array<Vec4, 6> texel_hull(const StraightTexel& tx) {
 TexelSet make_texel_set(const style::Styled& styled, const Strands& strands, const HairParams& hair,
                         const TexelParams& params) {
   TexelSet ts;
-  ts.texels = straight_texels(styled, params.tolerance);
-  ts.volumes = styled.volumes;
+  // Curled strands: the texels widened to hold them (straight strands of the same
+  // style, as a test may make, keep the volumes as they are).
+  ts.volumes = strands.curled.empty() ? styled.volumes : texel_volumes(styled);
+  ts.texels = straight_texels_of(ts.volumes, params.tolerance);
+  if (!strands.curled.empty()) ts.inflation = texel_inflation(styled);
   ts.root_radius = hair.root_radius, ts.tip_radius = hair.tip_radius;
   ts.hairs = strands.size();
   const size_t nv = styled.volumes.size();
@@ -378,24 +497,24 @@ TexelSet make_texel_set(const style::Styled& styled, const Strands& strands, con
     for (int s = m; s >= 1; s /= 2) d.levels.emplace_back(size_t(s) * s, 0.0f);
   }
   std::vector<uint32_t> count(nv, 0);
+  const bool curls = !strands.curled.empty();
+  std::vector<std::array<float, 17>> stretch(curls ? nv : 0), spread(curls ? nv : 0);
+  std::vector<std::array<uint32_t, 17>> curled_alive(curls ? nv : 0);
+  for (size_t vi = 0; curls && vi < nv; ++vi)
+    stretch[vi].fill(0), spread[vi].fill(0), curled_alive[vi].fill(0);
   std::vector<std::vector<Vec3>> uv_end(nv);
   for (size_t h = 0; h < strands.size(); ++h) {
     uint32_t vi = strands.volume[h];
     if (vi >= nv) continue;
     ++count[vi];
-    // Bilinear splat onto cell centres; weight beyond the border stays in the edge cells.
-    std::vector<float>& g = ts.density[vi].levels[0];
-    float x = std::clamp(strands.uv[h].x * m - 0.5f, 0.0f, float(m - 1)),
-          y = std::clamp(strands.uv[h].y * m - 0.5f, 0.0f, float(m - 1));
-    int x0 = std::min(int(x), m - 1), y0 = std::min(int(y), m - 1);
-    int x1 = std::min(x0 + 1, m - 1), y1 = std::min(y0 + 1, m - 1);
-    float fx = x - x0, fy = y - y0, w = float(m) * float(m);  // per unit (u,v) area
-    g[size_t(y0 * m + x0)] += (1 - fx) * (1 - fy) * w;
-    g[size_t(y0 * m + x1)] += fx * (1 - fy) * w;
-    g[size_t(y1 * m + x0)] += (1 - fx) * fy * w;
-    g[size_t(y1 * m + x1)] += fx * fy * w;
+    if (strands.is_curled(h))
+      gather_curled(strands, h, styled.volumes[vi], ts.inflation[vi], ts.density[vi].levels[0], m,
+                    stretch[vi], spread[vi], curled_alive[vi]);
+    else
+      splat(ts.density[vi].levels[0], m, strands.uv[h], 1.0f);
+    // Where it ends, at its root's (u, v) in the texels' volume (widened when curled).
     const float end = h < strands.t_end.size() ? strands.t_end[h] : 1.0f;
-    uv_end[vi].push_back(Vec3(strands.uv[h], end));
+    uv_end[vi].push_back(Vec3(ts.texel_uv(vi, strands.uv[h]), end));
   }
   ts.volume_hairs = count;
   ts.ends.resize(nv);
@@ -414,7 +533,14 @@ TexelSet make_texel_set(const style::Styled& styled, const Strands& strands, con
     }
     ts.ends[vi] = HairEnds::fit(uv_end[vi]);
     if (vi < styled.volume_color.size()) ts.color[vi] = styled.volume_color[vi];
+    for (size_t i = 0; curls && i < 17; ++i) {
+      const uint32_t a = curled_alive[vi][i];
+      stretch[vi][i] = a ? stretch[vi][i] / float(a) : 1.0f;
+      spread[vi][i] = a ? spread[vi][i] / float(a) : 0.0f;
+    }
   }
+  ts.stretch = std::move(stretch);
+  ts.spread = std::move(spread);
   ts.bounds.resize(ts.texels.size());
   ts.width.resize(ts.texels.size());
   for (size_t k = 0; k < ts.texels.size(); ++k) {

@@ -22,8 +22,19 @@ struct StraightTexel {
   std::array<Vec3, 8> corners;  ///< corners (u,v) = (0,0),(1,0),(0,1),(1,1) at t0, then at t1
 };
 
-/// Cuts every volume along t, adaptively, until each piece's four edges are
-/// straight within `tolerance` times its cross-section size.
+/// Per volume, how much its texels widen it for curled hair (style::Curl, Frizz): 1
+/// for a straight volume; for a curled one 1 + 2 w (amplitude + frizz amount) / its
+/// mean cross-section, w its root cross-section (hair::curl_width), so the texels
+/// hold the strands' offset where the volume keeps its root's width (w / mean is
+/// clamped to [0.25, 3], so a volume narrowing to a sliver does not balloon).
+std::vector<float> texel_inflation(const style::Styled& styled);
+/// The volumes the texels are cut from: each curled one widened about its centre by
+/// its inflation k, exactly: corners T(1/2 -+ k/2, 1/2 -+ k/2, t) (linear in the
+/// control points), so the widened volume at (u', v') is the volume at
+/// 1/2 + k (u' - 1/2), 1/2 + k (v' - 1/2).
+std::vector<CurlyVolume> texel_volumes(const style::Styled& styled);
+/// Cuts every volume (texel_volumes) along t, adaptively, until each piece's four
+/// edges are straight within `tolerance` times its cross-section size.
 std::vector<StraightTexel> straight_texels(const style::Styled& styled, float tolerance = 0.1f);
 /// The trilinear map of a straight texel: (u, v, s) -> world, with s = 0 at t0 and 1 at t1.
 Vec3 texel_point(const StraightTexel& tx, const Vec3& uvs);
@@ -102,6 +113,18 @@ struct TexelSet {
   std::vector<DensityMap> density;  ///< per volume
   std::vector<HairEnds> ends;       ///< per volume: which hairs reach t where
   std::vector<Vec3> color;          ///< per volume albedo; negative: the material's
+  /// Curled hair (style::Curl, style::Frizz), per volume at t = i/16; empty when no
+  /// hair curls. stretch: the fibres' length per unit length of the volume's own
+  /// fibre direction (1 straight), the mean of |dP/dt| / |dT/dt| over the hairs alive
+  /// there; spread: the mean sine of the angle between them (0 straight).
+  std::vector<std::array<float, 17>> stretch, spread;
+  /// Per volume, texel_inflation; empty when no hair curls.
+  std::vector<float> inflation;
+  /// A strand's (u, v) in its volume as the texels' (u, v) (of the widened volume).
+  Vec2 texel_uv(uint32_t volume, const Vec2& uv) const {
+    if (volume >= inflation.size()) return uv;
+    return Vec2(0.5f) + (uv - Vec2(0.5f)) / inflation[volume];
+  }
   float root_radius = 0, tip_radius = 0;
   size_t hairs = 0;
 
@@ -109,25 +132,30 @@ struct TexelSet {
   /// Bytes held (for the benchmark's memory figures).
   size_t bytes() const;
   /// The two factors of what multiplies the (u, v) density into the extinction at uvs of
-  /// a texel: the fibre width 2 r(t) alive(t) over the curly volume's own cross-section
-  /// element |(Pu x Pv) . T| (the world area per unit (u, v) across the fibres, where
-  /// the strands really lie). The area is floored where the volume pinches: a cross-
-  /// section cannot hold its hairs closer than side by side. The unit tangent goes to
-  /// *tangent.
+  /// a texel: the fibre width 2 r(t) alive(t) stretch(t) (curled fibres are longer than
+  /// their volume) over the curly volume's own cross-section element |(Pu x Pv) . T|
+  /// (the world area per unit (u, v) across the fibres, where the strands really lie).
+  /// The area is floored where the volume pinches: a cross-section cannot hold its
+  /// hairs closer than side by side. The unit tangent goes to *tangent.
   struct FibreTerms {
-    float width = 0;  ///< 2 r(t) alive(t)
+    float width = 0;  ///< 2 r(t) alive(t) stretch(t)
     float area = 0;   ///< |(Pu x Pv) . T|, at least hairs x (2 r)^2
   };
   FibreTerms fibre_terms(uint32_t texel, const Vec3& uvs, Vec3* tangent) const;
   /// Per volume: its number of hairs (for the area's floor).
   std::vector<uint32_t> volume_hairs;
+  /// The curled fibres' spread about the tangent at uvs of the texel (0 straight).
+  float spread_at(uint32_t texel, const Vec3& uvs) const;
 };
 
 /// The six-plane hull of a texel (see TexelSet::hulls).
 std::array<Vec4, 6> texel_hull(const StraightTexel& tx);
 
 /// Discretizes the style into straight texels and gathers, per volume, the density of
-/// the strands that grew in it (their (u, v), radii and ends).
+/// the strands that grew in it (their (u, v), radii and ends). A curled hair is
+/// splatted along its path (its (u, v) at every knot, weighted by the t it spans), so
+/// the map is its occupancy averaged along the volume, and its stretch and spread
+/// are measured from its chain.
 TexelSet make_texel_set(const style::Styled& styled, const Strands& strands, const HairParams& hair,
                         const TexelParams& params);
 

@@ -9,9 +9,11 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <optional>
 
 #include "core/progress.h"
 #include "core/rng.h"
+#include "render/chiang.h"
 #include "render/internal.h"
 #include "render/texels.h"
 
@@ -121,11 +123,20 @@ struct Parts {
   Vec3 tangent{0};
 };
 
+/// The chiang model's values for a render, computed once.
+struct ChiangShading {
+  Chiang m;
+  Vec3 albedo;  ///< chiang_albedo(m), for the ambient term
+};
+
 struct Shader {
   const RenderInput& in;
   const scene::Scene& sc;
   uint64_t shadow_rays = 0;
   Parts* parts = nullptr;  ///< filled by shade_hair and shade_head when layers are written
+  const ChiangShading* chiang = nullptr;  ///< set: the hair is shaded with chiang
+  uint64_t pixel = 0, sample = 0;         ///< the camera sample, keying the bounces' numbers
+  uint64_t bounce_rays = 0;
 
   using LightSample = detail::LightSample;
   static LightSample sample_light(const scene::Light& l, const Vec3& x) {
@@ -174,6 +185,7 @@ struct Shader {
     T = len > 0 ? T / len : glm::normalize(glm::cross(dir, Vec3(0, 1, 0)) + Vec3(1e-3f));
     Vec3 x = org + h.t * dir;
     uint32_t hair = cs.segment_hair[h.prim];
+    if (chiang) return shade_chiang(h, T, x, dir, hair);
     scene::KajiyaKay m = sc.material.hair;
     if (hair < cs.hair_color.size() && cs.hair_color[hair].x >= 0) m.color = cs.hair_color[hair];
     Vec3 L_out = sc.render.ambient * m.color;
@@ -195,6 +207,132 @@ struct Shader {
       }
     }
     return L_out;
+  }
+
+  /// The unit tangent of the curve piece at a hit.
+  Vec3 hit_tangent(const accel::Hit& h, const Vec3& dir) const {
+    const accel::CurveSet& cs = *in.curves;
+    const uint32_t first = cs.segment_first[h.prim];
+    CubicBezier seg{{Vec3(cs.control[first]), Vec3(cs.control[first + 1]),
+                     Vec3(cs.control[first + 2]), Vec3(cs.control[first + 3])}};
+    Vec3 T = seg.derivative(h.u);
+    const float len = glm::length(T);
+    return len > 0 ? T / len : glm::normalize(glm::cross(dir, Vec3(0, 1, 0)) + Vec3(1e-3f));
+  }
+
+  /// The chiang material of hair `hair`: the scene's, or its sigma_a from the hair's
+  /// own colour (a file's colours) by the reflectance inversion.
+  Chiang hair_chiang(uint32_t hair, Vec3* albedo) const {
+    const accel::CurveSet& cs = *in.curves;
+    Chiang m = chiang->m;
+    *albedo = chiang->albedo;
+    if (hair < cs.hair_color.size() && cs.hair_color[hair].x >= 0) {
+      m.sigma_a = sigma_a_from_reflectance(cs.hair_color[hair], sc.material.chiang.beta_n);
+      *albedo = cs.hair_color[hair];
+    }
+    return m;
+  }
+
+  /// Every light's contribution through the chiang model at a fibre hit seen along
+  /// `dir`; the R lobe's share also goes to `r_lobe`. Fills parts' visibility if asked.
+  Vec3 chiang_direct(const Chiang& m, const FibreFrame& fr, const Vec3& x, const Vec3& dir,
+                     uint32_t hair, const accel::Hit& h, Vec3* r_lobe, bool fill_parts) {
+    const Vec3 wo = fr.to_local(-dir);
+    Vec3 L(0);
+    for (const scene::Light& l : sc.lights) {
+      LightSample ls = sample_light(l, x);
+      Vec3 lobes[kChiangLobes];
+      chiang_lobes(m, fr.h, wo, fr.to_local(ls.L), lobes);
+      const Vec3 f = lobes[0] + lobes[1] + lobes[2] + lobes[3];
+      if (!(f.x + f.y + f.z > 0)) continue;
+      const float v = hair_visibility(l, x, ls, hair, h);
+      L += v * ls.intensity * f;
+      if (r_lobe) *r_lobe += v * ls.intensity * lobes[0];
+      if (fill_parts && parts) parts->visibility[size_t(&l - sc.lights.data())] = v;
+    }
+    return L;
+  }
+
+  /// The chiang model at a camera ray's fibre hit: ambient (render.ambient times the
+  /// fibre's albedo), direct lighting, and render.bounces path-traced bounces.
+  Vec3 shade_chiang(const accel::Hit& h, const Vec3& T, const Vec3& x, const Vec3& dir,
+                    uint32_t hair) {
+    const FibreFrame fr = fibre_frame(T, -dir, h.ng);
+    Vec3 albedo;
+    const Chiang m = hair_chiang(hair, &albedo);
+    const Vec3 ambient = sc.render.ambient * albedo;
+    if (parts) {
+      parts->ambient = ambient, parts->tangent = T, parts->diffuse = parts->specular = Vec3(0);
+      std::fill(parts->visibility.begin(), parts->visibility.end(), 0.0f);
+    }
+    Vec3 r_lobe(0);
+    const Vec3 direct = chiang_direct(m, fr, x, dir, hair, h, &r_lobe, true);
+    const Vec3 indirect = sc.render.bounces > 0 ? chiang_bounces(m, fr, h, dir) : Vec3(0);
+    if (parts) parts->specular = r_lobe, parts->diffuse = direct - r_lobe + indirect;
+    return ambient + direct + indirect;
+  }
+
+  /// Where a bounce ray leaves the fibre of hit h along wi: from the curve's centre
+  /// at the hit, just past the tube of its radius there (so that a transmitted ray
+  /// does not hit its own fibre's far side).
+  Vec3 exit_point(const accel::Hit& h, const Vec3& T, const Vec3& wi) const {
+    const accel::CurveSet& cs = *in.curves;
+    const uint32_t f = cs.segment_first[h.prim];
+    const float t = h.u, s = 1 - t;
+    const float b[4] = {s * s * s, 3 * s * s * t, 3 * s * t * t, t * t * t};
+    Vec4 c(0);
+    for (int k = 0; k < 4; ++k) c += b[k] * cs.control[f + uint32_t(k)];
+    const float sin_t = std::max(0.05f, std::sqrt(std::max(0.0f, 1 - sqr(glm::dot(wi, T)))));
+    return Vec3(c) + wi * (1.02f * c.w / sin_t + 1e-5f * (1 + glm::length(Vec3(c))));
+  }
+  static float sqr(float x) { return x * x; }
+
+  /// render.bounces bounces from a camera ray's fibre hit: each samples the chiang
+  /// model (lobe, M_p, N_p), traces the ray and adds the direct light where it lands
+  /// (another fibre, or the skin, where the path ends); Russian roulette after the
+  /// first bounce. Random numbers keyed by (seed, pixel, sample): deterministic.
+  Vec3 chiang_bounces(const Chiang& m0, const FibreFrame& fr0, const accel::Hit& h0,
+                      const Vec3& dir0) {
+    Rng rng(sc.seed, 0x626f756e6365ull /* "bounce" */, pixel, sample);
+    Chiang m = m0;
+    FibreFrame fr = fr0;
+    accel::Hit h = h0;
+    Vec3 dir = dir0, beta(1), L(0);
+    for (int b = 0; b < sc.render.bounces; ++b) {
+      const float u[4] = {rng.uniform(), rng.uniform(), rng.uniform(), rng.uniform()};
+      const ChiangSample s = chiang_sample(m, fr.h, fr.to_local(-dir), u);
+      if (!(s.pdf > 0)) break;
+      beta *= s.weight;
+      if (b > 0) {
+        const float q = std::min(1.0f, std::max(beta.x, std::max(beta.y, beta.z)));
+        if (rng.uniform() >= q) break;
+        beta /= q;
+      }
+      const Vec3 wi = glm::normalize(fr.to_world(s.wi));
+      const Vec3 o = exit_point(h, fr.x, wi);
+      ++bounce_rays;
+      auto next = in.accel->intersect(o, wi, 0.0f, INFINITY);
+      if (!next) break;
+      const Vec3 x = o + next->t * wi;
+      if (next->geom != 1) {  // the skin, lit directly (its ambient left out)
+        Vec3 amb(0);
+        const Vec3 skin = detail::shade_skin(
+            *in.head, sc, *next, o, wi,
+            [&](const scene::Light& l, const Vec3& p, const LightSample& ls) {
+              return visibility(l, p, ls, UINT32_MAX);
+            },
+            &amb);
+        L += beta * (skin - amb);
+        break;
+      }
+      h = *next, dir = wi;
+      const uint32_t hair = in.curves->segment_hair[h.prim];
+      fr = fibre_frame(hit_tangent(h, dir), -dir, h.ng);
+      Vec3 albedo;
+      m = hair_chiang(hair, &albedo);
+      L += beta * chiang_direct(m, fr, x, dir, hair, h, nullptr, false);
+    }
+    return L;
   }
 
   Vec3 shade_head(const accel::Hit& h, const Vec3& org, const Vec3& dir) {
@@ -350,8 +488,15 @@ Image render(const RenderInput& in, RenderStats* stats, bool progress_enabled) {
   Progress progress("rendering", detail::tile_count(region), progress_enabled);
   auto t0 = std::chrono::steady_clock::now();
   const int threads = sc.render.threads;
+  std::optional<ChiangShading> chiang;
+  if (sc.material.hair_model == scene::HairModel::chiang) {
+    const Chiang m = chiang_material(sc.material.chiang);
+    chiang = ChiangShading{m, chiang_albedo(m)};
+  }
+  std::atomic<uint64_t> bounce_rays{0};
   for_each_tile(region, threads, &progress, in.cancel, [&](int x0, int y0, int x1, int y1) {
     Shader shader{in, sc};
+    if (chiang) shader.chiang = &*chiang;
     Parts parts;
     LayerSums layers;
     if (slots.any) {
@@ -380,6 +525,7 @@ Image render(const RenderInput& in, RenderStats* stats, bool progress_enabled) {
           zmin = std::min(zmin, h->t * glm::dot(dir, cam.forward));
           if (h->geom == 1) {
             ++hair_hits;
+            shader.pixel = uint64_t(py) * uint64_t(W) + uint64_t(px), shader.sample = uint64_t(k);
             sum += shader.shade_hair(*h, cam.eye, dir);
             if (slots.any) {
               const uint32_t hair = in.curves->segment_hair[h->prim];
@@ -407,9 +553,11 @@ Image render(const RenderInput& in, RenderStats* stats, bool progress_enabled) {
       }
     camera_rays += rays;
     shadow_rays += shader.shadow_rays;
+    bounce_rays += shader.bounce_rays;
   });
   progress.finish();
   detail::finish_stats(stats, t0, camera_rays, shadow_rays);
+  if (stats) stats->bounce_rays = bounce_rays;
   return img;
 }
 

@@ -35,6 +35,7 @@ accel::CurveSet make_curve_set(const hair::Strands& strands, float opacity, int 
 struct RenderStats {
   double seconds = 0;
   uint64_t camera_rays = 0, shadow_rays = 0;
+  uint64_t bounce_rays = 0;  ///< the chiang model's render.bounces rays (strands)
 };
 
 class TexelIntegrator;

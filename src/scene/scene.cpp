@@ -1,5 +1,6 @@
 #include "scene/scene.h"
 
+#include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <cstdio>
@@ -26,6 +27,11 @@ const std::vector<std::string>& shadow_method_names() {
 
 const std::vector<std::string>& render_mode_names() {
   static const std::vector<std::string> names{"strands", "texels", "raster", "auto"};
+  return names;
+}
+
+const std::vector<std::string>& hair_model_names() {
+  static const std::vector<std::string> names{"kajiya_kay", "chiang"};
   return names;
 }
 
@@ -168,7 +174,17 @@ const std::string& default_scene_json() {
       "kd": 0.85,
       "ks": 0.18,
       "exponent": 60.0,
-      "opacity": 0.55
+      "opacity": 0.55,
+      // "chiang": Chiang et al. 2016's fibre model (strands mode; docs/SHADING.md).
+      // Its absorption: "eumelanin"/"pheomelanin", or "sigma_a": [r, g, b], or
+      // "reflectance": [r, g, b] (one of the three).
+      "model": "kajiya_kay",
+      "eta": 1.55,
+      "beta_m": 0.3,
+      "beta_n": 0.3,
+      "alpha": 2.0,
+      "eumelanin": 1.3,
+      "pheomelanin": 0.0
     },
     "skin": { "color": [0.62, 0.43, 0.35] }
   },
@@ -184,6 +200,7 @@ const std::string& default_scene_json() {
     "ambient": [0.07, 0.07, 0.08],
     "exposure": 1.0,
     "curve_splits": 4,
+    "bounces": 0,
     "texel": { "tolerance": 0.1, "density_resolution": 8, "steps": 4, "light_samples": 3,
                "light_samples_along": 3 }
     // "pixel_bounds": [x0, x1, y0, y1] renders only that region (a tile; docs/FARM.md)
@@ -460,6 +477,41 @@ void read_scalp(ReadContext& ctx, const json* j, scalp::ScalpParams& s,
   r.number("max_aspect", s.max_aspect, 1.0f, 1e6f);
 }
 
+/// The chiang keys of /material/hair; the absorption may be given one way only.
+void read_chiang(ReadContext& ctx, ObjectReader& h, Material& m) {
+  h.enumeration("model", m.hair_model, hair_model_names());
+  ChiangHair& c = m.chiang;
+  h.number("eta", c.eta, 1.0f, 3.0f, true);
+  h.number("beta_m", c.beta_m, 0.0f, 1.0f, true);
+  h.number("beta_n", c.beta_n, 0.0f, 1.0f, true);
+  h.number("alpha", c.alpha, -30.0f, 30.0f);
+  const std::string base = "/material/hair/";
+  std::vector<std::string> given;
+  for (const char* k : {"eumelanin", "pheomelanin", "sigma_a", "reflectance"})
+    if (ctx.positions.count(base + k)) given.push_back(k);
+  auto has = [&](const char* k) { return std::find(given.begin(), given.end(), k) != given.end(); };
+  const bool melanin = has("eumelanin") || has("pheomelanin");
+  const int ways = int(melanin) + int(has("sigma_a")) + int(has("reflectance"));
+  if (ways > 1) {
+    std::string list;
+    for (const std::string& g : given) list += (list.empty() ? "" : ", ") + g;
+    ctx.problem(base + given.back(),
+                "the absorption is given one way: \"eumelanin\"/\"pheomelanin\", "
+                "\"sigma_a\" or \"reflectance\" (got " +
+                    list + ")");
+  }
+  h.number("eumelanin", c.eumelanin, 0.0f, 100.0f);
+  h.number("pheomelanin", c.pheomelanin, 0.0f, 100.0f);
+  h.vec3("sigma_a", c.sigma_a, 0.0f, 1000.0f);
+  h.vec3("reflectance", c.reflectance, 0.001f, 1.0f);
+  if (melanin)
+    c.absorption = Absorption::melanin;
+  else if (has("sigma_a"))
+    c.absorption = Absorption::sigma_a;
+  else if (has("reflectance"))
+    c.absorption = Absorption::reflectance;
+}
+
 void read_material(ReadContext& ctx, const json* j, Material& m) {
   ObjectReader r(ctx, j, "/material");
   ObjectReader h(ctx, r.take("hair"), "/material/hair");
@@ -469,6 +521,7 @@ void read_material(ReadContext& ctx, const json* j, Material& m) {
   h.number("ks", m.hair.ks, 0.0f, 10.0f);
   h.number("exponent", m.hair.exponent, 0.0f, 10000.0f);
   h.number("opacity", m.hair.opacity, 0.0f, 1.0f);
+  read_chiang(ctx, h, m);
   ObjectReader s(ctx, r.take("skin"), "/material/skin");
   s.vec3("color", m.skin.color, 0.0f, 1.0f);
 }
@@ -498,6 +551,7 @@ void read_render(ReadContext& ctx, const json* j, RenderSettings& s) {
   r.vec3("ambient", s.ambient, 0.0f, 1e6f);
   r.number("exposure", s.exposure, 0.0f, 1e6f, true);
   r.integer("curve_splits", s.curve_splits, 1, 16);
+  r.integer("bounces", s.bounces, 0, 64);
   if (const json* b = r.take("pixel_bounds")) {
     // [x0, x1, y0, y1], half-open pixel ranges; checked against the size in validate.
     const bool ok =

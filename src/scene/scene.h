@@ -69,13 +69,42 @@ struct KajiyaKay {
   float opacity = 0.55f;
 };
 
+/// The hair's shading model: Kajiya-Kay (the paper's; the default) or Chiang et al.
+/// 2016's physically based fibre (strands mode only; texels and raster shade with
+/// Kajiya-Kay and warn).
+enum class HairModel { kajiya_kay, chiang };
+const std::vector<std::string>& hair_model_names();
+
+/// Where the chiang model's absorption comes from: melanin concentrations, sigma_a
+/// given directly, or a reflectance colour inverted through beta_n (Chiang 2016).
+enum class Absorption { melanin, sigma_a, reflectance };
+
+/// Chiang et al. 2016 hair parameters, named as pbrt-v4 and Mitsuba 3 name them: index
+/// of refraction, longitudinal and azimuthal roughness, cuticle tilt in degrees,
+/// and the absorption (per unit of fibre radius) by one of three routes.
+struct ChiangHair {
+  float eta = 1.55f;
+  float beta_m = 0.3f;
+  float beta_n = 0.3f;
+  float alpha = 2.0f;
+  Absorption absorption = Absorption::melanin;
+  float eumelanin = 1.3f;
+  float pheomelanin = 0.0f;
+  Vec3 sigma_a{0.06f, 0.1f, 0.2f};      ///< with absorption sigma_a
+  Vec3 reflectance{0.3f, 0.2f, 0.12f};  ///< with absorption reflectance
+};
+
 /// Lambertian skin.
 struct Skin {
   Vec3 color{0.62f, 0.43f, 0.35f};
 };
 
+/// The scene file's /material/hair object fills `hair` (Kajiya-Kay and the shadow
+/// opacity, which both models use), `hair_model` (its "model") and `chiang`.
 struct Material {
   KajiyaKay hair;
+  HairModel hair_model = HairModel::kajiya_kay;
+  ChiangHair chiang;
   Skin skin;
 };
 
@@ -137,6 +166,9 @@ struct RenderSettings {
   Vec3 ambient{0.07f, 0.07f, 0.08f};
   float exposure = 1.0f;  ///< PNG preview only; the EXR stays scene-referred
   int curve_splits = 4;   ///< exact de Casteljau pieces per segment in the BVH (speed only)
+  /// Strands with the chiang model: path-traced bounces through the hair after the
+  /// direct lighting (importance-sampled, Russian roulette); 0 = direct only.
+  int bounces = 0;
   TexelSettings texel;
   PixelBounds pixel_bounds;  ///< the region to render (a tile); whole() = the frame
   /// Frame of the camera's orbit (0 without one); seeds the pixel samples with

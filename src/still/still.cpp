@@ -50,6 +50,30 @@ void ray_stats(Result& r, const render::RenderStats& s) {
   r.render_seconds = s.seconds;
   r.camera_rays = s.camera_rays;
   r.shadow_rays = s.shadow_rays;
+  r.bounce_rays = s.bounce_rays;
+}
+
+/// The "hair model" stats line: the model that shaded the hair, and its parameters.
+std::string hair_model_stat(const scene::Scene& sc, scene::RenderMode mode) {
+  const scene::ChiangHair& c = sc.material.chiang;
+  if (sc.material.hair_model != scene::HairModel::chiang) return "kajiya_kay";
+  if (mode != scene::RenderMode::strands)
+    return "kajiya_kay (chiang was asked for: the " + scene::render_mode_names()[size_t(mode)] +
+           " renderer has Kajiya-Kay only)";
+  std::string absorption;
+  switch (c.absorption) {
+    case scene::Absorption::sigma_a:
+      absorption = format("sigma_a %g %g %g", c.sigma_a.x, c.sigma_a.y, c.sigma_a.z);
+      break;
+    case scene::Absorption::reflectance:
+      absorption =
+          format("reflectance %g %g %g", c.reflectance.x, c.reflectance.y, c.reflectance.z);
+      break;
+    default:
+      absorption = format("eumelanin %g, pheomelanin %g", c.eumelanin, c.pheomelanin);
+  }
+  return format("chiang (eta %g, beta_m %g, beta_n %g, alpha %g deg, %s; %d bounces)", c.eta,
+                c.beta_m, c.beta_n, c.alpha, absorption.c_str(), sc.render.bounces);
 }
 
 /// The scalp as a triangle mesh, each group's quads in its colour (a
@@ -352,14 +376,25 @@ Result render(const scene::Scene& scene_in, const scene::Model& model, accel::De
       render_strands(sc, model, device, progress, cancel, r, t0);
       break;
   }
+  if (sc.material.hair_model == scene::HairModel::chiang &&
+      choice.mode != scene::RenderMode::strands)
+    r.warnings.push_back("material.hair.model \"chiang\": the " +
+                         scene::render_mode_names()[size_t(choice.mode)] +
+                         " renderer shades the hair with Kajiya-Kay (chiang is the strand "
+                         "renderer's, render.mode \"strands\")");
+  r.stats.push_back({"hair model", hair_model_stat(sc, choice.mode)});
   r.stats.push_back({"render", format("%.3f s", r.render_seconds)});
-  if (r.camera_rays)
+  const uint64_t traced = r.camera_rays + r.shadow_rays + r.bounce_rays;
+  const double mrays = r.render_seconds > 0 ? double(traced) / r.render_seconds * 1e-6 : 0.0;
+  if (r.camera_rays && r.bounce_rays)
     r.stats.push_back(
-        {"rays", format("%llu camera + %llu shadow = %.2f Mrays/s",
+        {"rays", format("%llu camera + %llu shadow + %llu bounce = %.2f Mrays/s",
                         (unsigned long long)r.camera_rays, (unsigned long long)r.shadow_rays,
-                        r.render_seconds > 0
-                            ? double(r.camera_rays + r.shadow_rays) / r.render_seconds * 1e-6
-                            : 0.0)});
+                        (unsigned long long)r.bounce_rays, mrays)});
+  else if (r.camera_rays)
+    r.stats.push_back({"rays", format("%llu camera + %llu shadow = %.2f Mrays/s",
+                                      (unsigned long long)r.camera_rays,
+                                      (unsigned long long)r.shadow_rays, mrays)});
   return r;
 }
 

@@ -21,6 +21,7 @@ struct Result {
   double render_seconds = 0;   ///< the renderer alone (no modeling, no BVH or light cache)
   double prepare_seconds = 0;  ///< BVH builds, light cache, tessellation, GL context
   uint64_t camera_rays = 0, shadow_rays = 0;
+  uint64_t bounce_rays = 0;  ///< strands with the chiang model and render.bounces > 0
   /// What the renderer held for this still besides the model: its geometry arrays
   /// (curves, or texels, hulls, density maps and caches) and Embree's BVH memory.
   size_t geometry_bytes = 0;

@@ -1,5 +1,6 @@
-// The ray tracer: pinhole camera, Kajiya-Kay hair and Lambert skin, shadows with
-// per-fibre opacity, stratified samples with a tent filter, TBB over tiles.
+// The ray tracer: pinhole camera, Kajiya-Kay or chiang hair (render/chiang.h) and
+// Lambert skin, shadows with per-fibre opacity, stratified samples with a tent
+// filter, TBB over tiles.
 #pragma once
 
 #include <cstdint>
@@ -77,13 +78,17 @@ std::vector<std::string> render_channels(const scene::Scene& scene);
 /// for (render_channels). A: fraction of samples that hit anything; coverage:
 /// fraction that hit hair; Z: camera-axis depth of the nearest hit (0 where nothing
 /// was hit). Layers, each a mean over the pixel's samples: diffuse (Kajiya-Kay's
-/// diffuse term and the skin's Lambert term), specular, ambient and background
+/// diffuse term and the skin's Lambert term; chiang's TT, TRT, residual and bounces),
+/// specular (Kajiya-Kay's highlight; chiang's R lobe), ambient and background
 /// radiance, which sum to R G B; shadow.lightK: the fraction of light K arriving
 /// (0 on skin facing away from it, 1 where a sample misses); tangent: the mean
 /// root-to-tip unit tangent over the samples that hit hair; group_id: the id of
 /// the group most of the pixel's hair samples hit (ties: the lower id), 0 for none;
 /// cryptomatte: the pixel's (id, coverage) pairs of hair groups and the head, most
 /// coverage first (Cryptomatte's ranks).
+/// With material.hair_model chiang the hair is shaded by chiang_f in the fibre frame
+/// of each hit (tangent from the curve, h from Embree's surface normal), plus
+/// render.bounces path-traced bounces keyed by (seed, pixel, sample).
 /// Deterministic for any thread count.
 Image render(const RenderInput& in, RenderStats* stats, bool progress);
 

@@ -140,7 +140,7 @@ def main():
     p.add_argument("--probe", required=True)
     p.add_argument("--scene", default=None)
     p.add_argument("--size", type=int, default=256)
-    p.add_argument("--spp", type=int, default=2048)
+    p.add_argument("--spp", type=int, default=4096)
     p.add_argument("--out", default=None)
     p.add_argument("--eumelanin", type=float, default=1.3)
     p.add_argument("--pheomelanin", type=float, default=0.0)
@@ -151,7 +151,7 @@ def main():
     p.add_argument("--irradiance", type=float, default=2.0)
     p.add_argument("--light", type=float, nargs=3, default=[0.3, 0.5, 1.0],
                    help="direction toward the light (normalized here)")
-    p.add_argument("--exposure", type=float, default=4.0, help="for the PNGs only")
+    p.add_argument("--exposure", type=float, default=8.0, help="for the PNGs only")
     p.add_argument("--no-noise-floor", dest="noise_floor", action="store_false",
                    help="skip the second Tressel render (another seed) that measures the noise")
     a = p.parse_args()

@@ -178,3 +178,23 @@ TEST(ChiangRender, TexelAndRasterModesSayTheyShadeWithKajiyaKay) {
     EXPECT_EQ(stat(r, "hair model").rfind("kajiya_kay (chiang was asked for", 0), 0u);
   }
 }
+
+TEST(ChiangRender, TexelShadowsLightItToo) {
+  // render.shadows "texels": the chiang hair reads its shadows from the light cache;
+  // the picture is close to the fibre-shadowed one on average, not the same.
+  scene::Scene sc = small_scene();
+  sc.material.hair_model = scene::HairModel::chiang;
+  accel::Device device;
+  scene::Model m = scene::build_model(sc, device);
+  const Image fibres = still::render(sc, m, device, false).image;
+  sc.render.shadow_method = scene::ShadowMethod::texels;
+  const still::Result r = still::render(sc, m, device, false);
+  double a = 0, b = 0;
+  for (int y = 0; y < fibres.height; ++y)
+    for (int x = 0; x < fibres.width; ++x)
+      if (fibres.pixel(x, y)[5] == 1.0f) a += fibres.pixel(x, y)[1], b += r.image.pixel(x, y)[1];
+  EXPECT_FALSE(same_pixels(fibres, r.image));
+  EXPECT_GT(a, 0);
+  EXPECT_NEAR(b / a, 1.0, 0.3);
+  EXPECT_NE(stat(r, "shadows").find("texels"), std::string::npos);
+}

@@ -126,6 +126,21 @@ TEST(Chiang, ReciprocalOnTheSpecularCone) {
     const Vec3 a = chiang_f(m, h, wo, wi), b = chiang_f(m, -h, wi, wo);
     for (int k = 0; k < 3; ++k) EXPECT_NEAR(a[k], b[k], 1e-3f * std::max(a[k], 1e-4f));
   }
+  // The check can fail: the cuticle tilt turns each lobe's theta_o, not theta_i, and
+  // breaks the symmetry (measured: up to 24% apart over the same cases).
+  Rng tilt(11);
+  float worst = 0;
+  for (int i = 0; i < 500; ++i) {
+    const Chiang m = chiang_material(1.55f, 0.1f + 0.9f * tilt.uniform(),
+                                     0.1f + 0.9f * tilt.uniform(), 2.0f, Vec3(0.5f));
+    const float h = -1 + 2 * tilt.uniform();
+    const double z = -0.95 + 1.9 * tilt.uniform();
+    const Vec3 wo = sphere_dir(z, kTau * tilt.uniform()),
+               wi = sphere_dir(-z, kTau * tilt.uniform());
+    const Vec3 a = chiang_f(m, h, wo, wi), b = chiang_f(m, -h, wi, wo);
+    if (a.x > 1e-4f) worst = std::max(worst, std::fabs(a.x - b.x) / a.x);
+  }
+  EXPECT_GT(worst, 0.05f);
 }
 
 TEST(Chiang, SampledDirectionsFollowThePdf) {

@@ -120,15 +120,24 @@ def mitsuba_child(a):
                           "pheomelanin": a.pheomelanin}},
     })
     t0 = time.time()
-    mi.render(scene, spp=1)  # compiles the kernels once; not counted
+    import numpy as np
+
+    # One full render first, not counted: it compiles the kernels. (Every call names
+    # the spp: a call with another spp changes the sampler's for the calls after it.)
+    np.array(mi.render(scene, spp=spec["spp"]))
     first = time.time() - t0
     times = []
     img = None
+    import drjit as dr
+    import numpy as np
+
     for _ in range(a.runs):
         t0 = time.time()
-        img = mi.render(scene)
-        import drjit as dr
-        dr.eval(img)
+        img = mi.render(scene, spp=spec["spp"])
+        # Dr.Jit launches kernels asynchronously: the render is done once its pixels
+        # can be read (dr.eval alone returns before the kernel finishes).
+        np.array(img)
+        dr.sync_thread()
         times.append(time.time() - t0)
     mi.Bitmap(img).write(spec["out"])
     print("mitsuba_times " + " ".join(f"{t:.4f}" for t in times))
@@ -230,7 +239,7 @@ def main():
           f"{max(tm) / m_mem:.3f}")
     print(f"(Tressel's render is its renderer alone, from its stats; its process wall time, "
           f"with modeling and BVH, median {median(tw):.3f} s. Mitsuba's is mi.render after a "
-          f"1-spp warm-up that compiles its kernels, {first:.3f} s, not counted.)")
+          f"first render that compiles its kernels, {first:.3f} s, not counted.)")
     png = a.image or os.path.join(a.root, "docs", "images", "peer_mitsuba.png")
     side_by_side(a, os.path.join(work, "tressel.exr"), spec["out"], png)
     print(f"wrote {png} (Tressel | Mitsuba 3)")

@@ -3,7 +3,10 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 
+#include "head/head.h"
 #include "scene/model.h"
 
 using namespace tressel;
@@ -38,4 +41,25 @@ TEST(ScannedHead, ScalpVerticesLieOnTheScannedSurface) {
   EXPECT_GT(m.strands.size(), 0u);
   // Hair clearance over the scan's ears is the styling issue's to guarantee
   // (a few samples of 96,000 dip up to 0.02 into the ear folds today).
+}
+
+// head.source "scan" is the shipped file built into the binary: the same bytes, and
+// the same mesh as the file placed as scenes/short_hair_scanned.json places it; a
+// transform moves it after that placement.
+TEST(ScannedHead, BuiltInScanIsTheShippedFilePlacedAsTheScannedScenes) {
+  const fs::path file = fs::path(TRESSEL_SOURCE_DIR) / "data" / "heads" / "lee_perry_smith.obj";
+  std::ifstream in(file, std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  ASSERT_FALSE(bytes.empty());
+  EXPECT_EQ(head::scan_obj_text(), bytes);
+  const TriMesh built_in = head::load_scan();
+  const TriMesh placed = head::load_obj(file.string(), {7.0f, Vec3(0), Vec3(0, 0, 0.55f)});
+  ASSERT_EQ(built_in.positions.size(), placed.positions.size());
+  ASSERT_EQ(built_in.triangles, placed.triangles);
+  for (size_t i = 0; i < placed.positions.size(); ++i)
+    ASSERT_EQ(built_in.positions[i], placed.positions[i]) << "vertex " << i;
+  const TriMesh moved = head::load_scan({1.0f, Vec3(0), Vec3(0, 1, 0)});
+  EXPECT_EQ(moved.positions[0], placed.positions[0] + Vec3(0, 1, 0));
+  // The default scene's head is the scan.
+  EXPECT_EQ(scene::default_scene().head.source, scene::HeadSource::scan);
 }

@@ -28,8 +28,10 @@ const std::string& scan_obj_text() {
 }
 
 TriMesh load_scan(const MeshTransform& xf) {
-  // The scan's own placement (metres scaled to the scene's 10 cm units and slightly
-  // enlarged to the procedural head's size, the ear line on the origin), then xf.
+  // The scan's own placement, then xf: the file is in metres; scale 7 (not the 10 of
+  // true size in 10 cm units) brings its cranium to the procedural head's, whose size
+  // the built-in scalp sphere and groups were made for, and z + 0.55 puts its ear line
+  // on the origin (the hand fit of scenes/short_hair_scanned.json).
   TriMesh m = load_obj_text(scan_obj_text(), kScanName, {7.0f, Vec3(0), Vec3(0, 0, 0.55f)});
   const MeshTransform identity;
   if (xf.scale != identity.scale || xf.rotation_deg != identity.rotation_deg ||

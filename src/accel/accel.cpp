@@ -187,6 +187,15 @@ MeshQuery::MeshQuery(Device& device, const TriMesh& mesh) : device_(device), mes
   rtcCommitScene(s);
   scene_ = s;
   device_.check("building the head mesh query scene");
+  tris_.resize(mesh.triangles.size());
+  for (size_t i = 0; i < tris_.size(); ++i) {
+    const auto& t = mesh.triangles[i];
+    Triangle& r = tris_[i];
+    r.a = mesh.positions[t[0]], r.b = mesh.positions[t[1]], r.c = mesh.positions[t[2]];
+    const Vec3 ng = glm::cross(r.b - r.a, r.c - r.a);
+    const float l = glm::length(ng);
+    r.n = l > 0 && std::isfinite(l) ? ng / l : Vec3(0);
+  }
   Bounds3 b = mesh.bounds();
   far_ = 4.0f * glm::length(b.extent()) + 1.0f;
 }
@@ -213,7 +222,7 @@ std::optional<Vec3> MeshQuery::outermost_hit(const Vec3& center, const Vec3& dir
 }
 
 struct MeshQuery::Closest {
-  const TriMesh* mesh;
+  const MeshQuery::Triangle* tris;
   Vec3 p;
   Vec3 best{0};
   float best_d2 = INFINITY;
@@ -224,9 +233,18 @@ namespace {
 
 bool closest_callback(RTCPointQueryFunctionArguments* args) {
   auto* q = static_cast<MeshQuery::Closest*>(args->userPtr);
-  const auto& tri = q->mesh->triangles[args->primID];
-  Vec3 cp = closest_point_on_triangle(q->p, q->mesh->positions[tri[0]], q->mesh->positions[tri[1]],
-                                      q->mesh->positions[tri[2]]);
+  const MeshQuery::Triangle& tri = q->tris[args->primID];
+  const float r = args->query->radius;
+  // The triangle lies in its plane, so it is at least the plane's distance away: one
+  // beyond the radius is not an answer. The slack is far above the float error of
+  // both this distance and the exact test below, so no triangle that test would
+  // keep is dropped, and the answer stays the same.
+  const Vec3 pa = q->p - tri.a;
+  const float s = glm::dot(tri.n, pa);
+  if (std::fabs(s) > r * 1.0001f + 2e-6f * (std::fabs(pa.x) + std::fabs(pa.y) + std::fabs(pa.z)) +
+                         1e-6f * (1 + std::fabs(q->p.x) + std::fabs(q->p.y) + std::fabs(q->p.z)))
+    return false;
+  Vec3 cp = closest_point_on_triangle(q->p, tri.a, tri.b, tri.c);
   Vec3 d = cp - q->p;
   float d2 = glm::dot(d, d);
   // Embree visits triangles whose bounds reach the query sphere: one beyond the radius is
@@ -234,7 +252,6 @@ bool closest_callback(RTCPointQueryFunctionArguments* args) {
   // within its cap). Ties go to the lower triangle id, and the radius keeps a sliver of
   // slack so that a tie is still visited: the answer does not depend on the order
   // triangles are met in (nor so on the starting radius, below).
-  const float r = args->query->radius;
   if (d2 > r * r) return false;
   if (d2 < q->best_d2 || (d2 == q->best_d2 && args->primID < q->prim)) {
     q->best_d2 = d2;
@@ -311,14 +328,14 @@ Vec3 MeshQuery::finish(const Closest& q, uint32_t* triangle, Vec3* normal) const
 }
 
 Vec3 MeshQuery::closest_point(const Vec3& p, uint32_t* triangle, Vec3* normal) const {
-  Closest q{&mesh_, p};
+  Closest q{tris_.data(), p};
   search(p, INFINITY, q);
   return finish(q, triangle, normal);
 }
 
 std::optional<Vec3> MeshQuery::closest_point_within(const Vec3& p, float radius, uint32_t* triangle,
                                                     Vec3* normal) const {
-  Closest q{&mesh_, p};
+  Closest q{tris_.data(), p};
   if (!search(p, radius, q)) return std::nullopt;
   return finish(q, triangle, normal);
 }

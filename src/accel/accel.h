@@ -72,10 +72,18 @@ class MeshQuery {
   float signed_distance(const Vec3& p) const;
   const TriMesh& mesh() const { return mesh_; }
   struct Closest;  ///< a closest-point search's state (accel.cpp)
+  /// Per triangle: its corners and unit plane, packed for the closest-point callback,
+  /// which rejects a triangle whose plane lies beyond the search radius before the
+  /// exact point-triangle test.
+  struct Triangle {
+    Vec3 a, b, c;
+    Vec3 n;  ///< unit normal (zero for a degenerate triangle, which is never rejected)
+  };
 
  private:
   Device& device_;
   const TriMesh& mesh_;
+  std::vector<Triangle> tris_;
   void* scene_ = nullptr;
   float far_ = 1;
   /// Searches within `radius` (the hint caps it); false if nothing lies within.

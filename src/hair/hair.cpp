@@ -1,9 +1,11 @@
 #include "hair/hair.h"
 
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <numeric>
-#include <thread>
 
 #include "core/error.h"
 #include "core/rng.h"
@@ -238,7 +240,6 @@ Vec2 Strands::uv_at(size_t h, float c) const {
 
 Strands make_strands(const style::Styled& styled, const HairParams& params, uint64_t seed,
                      float tip) {
-  Strands s;
   std::vector<float> weight = styled.volume_area;
   for (size_t v = 0; v < weight.size() && v < styled.volume_density.size(); ++v)
     weight[v] *= styled.volume_density[v];
@@ -255,7 +256,9 @@ Strands make_strands(const style::Styled& styled, const HairParams& params, uint
   // R2 sequence (Roberts 2018): the plastic-number lattice, well spread in 2D.
   const double g = 1.32471795724474602596;
   const double a1 = 1.0 / g, a2 = 1.0 / (g * g);
-  for (size_t vi = 0; vi < styled.volumes.size(); ++vi) {
+  // Each volume's hairs depend only on the volume and the seed: grow them in
+  // parallel, one part per volume, then join the parts in volume order.
+  auto grow = [&](size_t vi, Strands& s) {
     const CurlyVolume& vol = styled.volumes[vi];
     const style::Curl curl = curl_of(vi);
     const style::Frizz frizz = frizz_of(vi);
@@ -300,6 +303,33 @@ Strands make_strands(const style::Styled& styled, const HairParams& params, uint
       if (any_curl) s.curled.push_back(curled ? 1 : 0);
       s.color.push_back(vi < styled.volume_color.size() ? styled.volume_color[vi] : Vec3(-1));
     }
+  };
+  std::vector<Strands> parts(styled.volumes.size());
+  tbb::parallel_for(size_t(0), parts.size(), [&](size_t vi) { grow(vi, parts[vi]); });
+  size_t points = 0, hairs = 0, knots = 0;
+  for (const Strands& p : parts)
+    points += p.points.size(), hairs += p.size(), knots += p.knot_uv.size();
+  Strands s;
+  s.points.reserve(points);
+  s.radius.reserve(points);
+  s.offset.reserve(hairs + 1);
+  s.volume.reserve(hairs);
+  s.uv.reserve(hairs);
+  s.t_end.reserve(hairs);
+  s.color.reserve(hairs);
+  s.knot_uv.reserve(knots);
+  if (any_curl) s.curled.reserve(hairs);
+  for (const Strands& p : parts) {
+    const uint32_t base = uint32_t(s.points.size());
+    for (size_t h = 1; h < p.offset.size(); ++h) s.offset.push_back(base + p.offset[h]);
+    s.points.insert(s.points.end(), p.points.begin(), p.points.end());
+    s.radius.insert(s.radius.end(), p.radius.begin(), p.radius.end());
+    s.volume.insert(s.volume.end(), p.volume.begin(), p.volume.end());
+    s.uv.insert(s.uv.end(), p.uv.begin(), p.uv.end());
+    s.t_end.insert(s.t_end.end(), p.t_end.begin(), p.t_end.end());
+    s.color.insert(s.color.end(), p.color.begin(), p.color.end());
+    s.curled.insert(s.curled.end(), p.curled.begin(), p.curled.end());
+    s.knot_uv.insert(s.knot_uv.end(), p.knot_uv.begin(), p.knot_uv.end());
   }
   return s;
 }
@@ -360,18 +390,13 @@ size_t keep_outside(Strands& s, size_t h, const style::Styled& styled, const Hea
 
 size_t keep_curls_outside(Strands& s, const style::Styled& styled, const HeadDistance& head,
                           float clearance) {
-  // Hairs are independent (each moves only its own points): split them among threads;
-  // the result does not depend on how.
-  const size_t threads = std::max(1u, std::min(16u, std::thread::hardware_concurrency()));
-  std::vector<size_t> moved(threads, 0);
-  std::vector<std::thread> pool;
-  for (size_t t = 0; t < threads; ++t)
-    pool.emplace_back([&, t] {
-      for (size_t h = t; h < s.size(); h += threads)
-        if (s.is_curled(h)) moved[t] += keep_outside(s, h, styled, head, clearance);
-    });
-  for (std::thread& th : pool) th.join();
-  return std::accumulate(moved.begin(), moved.end(), size_t(0));
+  // Hairs are independent (each moves only its own points), so the result does not
+  // depend on how they are split among threads.
+  std::atomic<size_t> moved{0};
+  tbb::parallel_for(size_t(0), s.size(), [&](size_t h) {
+    if (s.is_curled(h)) moved += keep_outside(s, h, styled, head, clearance);
+  });
+  return moved.load();
 }
 
 }  // namespace tressel::hair

@@ -1,3 +1,4 @@
+#include <tbb/parallel_invoke.h>
 #include <tiny_obj_loader.h>
 
 #include <algorithm>
@@ -5,6 +6,8 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
+#include <exception>
 #include <fstream>
 #include <regex>
 #include <sstream>
@@ -40,71 +43,81 @@ void check_obj_text(const std::string& path, const std::string& text) {
     fail(lineno, nul - (bol == std::string::npos ? 0 : bol + 1) + 1,
          "NUL byte (an OBJ file is text)");
   }
-  long vertices_total = 0;
-  {
-    std::istringstream in(text);
-    std::string line;
-    while (std::getline(in, line))
-      if (line.size() > 1 && line[0] == 'v' && (line[1] == ' ' || line[1] == '\t'))
-        ++vertices_total;
-  }
-  std::istringstream in(text);
-  std::string line;
-  long lineno = 0;
-  long vertices = 0;
-  while (std::getline(in, line)) {
-    ++lineno;
-    if (line.size() < 2 || (line[1] != ' ' && line[1] != '\t')) continue;
-    const char kind = line[0];
-    if (kind != 'v' && kind != 'f' && kind != 'p' && kind != 'l') continue;
-    // Tokens with their columns (1-based).
-    std::vector<std::pair<std::string, size_t>> tokens;
-    for (size_t i = 1; i < line.size();) {
-      while (i < line.size() && std::isspace((unsigned char)line[i])) ++i;
-      size_t b = i;
-      while (i < line.size() && !std::isspace((unsigned char)line[i])) ++i;
-      if (i > b) tokens.push_back({line.substr(b, i - b), b + 1});
+  // Lines as [begin, end) spans of the text (no copies: a scan has 10^5 lines).
+  auto for_each_line = [&](auto&& f) {
+    const char* p = text.data();
+    const char* const end = p + text.size();
+    long lineno = 0;
+    while (p < end) {
+      const char* eol = static_cast<const char*>(std::memchr(p, '\n', size_t(end - p)));
+      if (!eol) eol = end;
+      f(++lineno, p, eol);
+      p = eol + 1;
     }
+  };
+  auto is_space = [](char c) { return std::isspace((unsigned char)c) != 0; };
+  long vertices_total = 0;
+  for_each_line([&](long, const char* b, const char* e) {
+    if (e - b > 1 && b[0] == 'v' && (b[1] == ' ' || b[1] == '\t')) ++vertices_total;
+  });
+  long vertices = 0;
+  std::string tok;  // one token, NUL-terminated for strtod and strtol
+  for_each_line([&](long lineno, const char* b, const char* e) {
+    if (e - b < 2 || (b[1] != ' ' && b[1] != '\t')) return;
+    const char kind = b[0];
+    if (kind != 'v' && kind != 'f' && kind != 'p' && kind != 'l') return;
+    const size_t length = size_t(e - b);
+    auto next_token = [&](size_t& i, size_t& col) {  // false at the end of the line
+      while (i < length && is_space(b[i])) ++i;
+      const size_t start = i;
+      while (i < length && !is_space(b[i])) ++i;
+      if (i == start) return false;
+      tok.assign(b + start, i - start);
+      col = start + 1;
+      return true;
+    };
+    size_t i = 1, col = 0, count = 0;
     if (kind == 'v') {
-      int n = 0;
-      for (const auto& [tok, col] : tokens) {
+      while (next_token(i, col)) {
         char* end = nullptr;
         double x = std::strtod(tok.c_str(), &end);
         if (end == tok.c_str() || *end != '\0' || !std::isfinite(x))
           fail(lineno, col, "vertex coordinate '" + tok + "' is not a finite number");
-        if (n < 3 && std::fabs(x) > kMaxCoordinate)
+        if (count < 3 && std::fabs(x) > kMaxCoordinate)
           fail(lineno, col,
                "vertex coordinate " + tok + " is beyond the coordinate bound (|x| <= " +
                    format_number(kMaxCoordinate) + ")");
-        ++n;
+        ++count;
       }
-      if (n < 3) fail(lineno, 1, "vertex needs 3 coordinates (got " + std::to_string(n) + ")");
+      if (count < 3)
+        fail(lineno, 1, "vertex needs 3 coordinates (got " + std::to_string(count) + ")");
       ++vertices;
-    } else {
-      const char* what = kind == 'f' ? "face" : kind == 'p' ? "point" : "line";
-      for (const auto& [tok, col] : tokens) {
-        std::string first = tok.substr(0, tok.find('/'));
-        char* end = nullptr;
-        errno = 0;
-        long idx = std::strtol(first.c_str(), &end, 10);
-        if (first.empty() || *end != '\0' || idx == 0 || errno == ERANGE)
-          fail(lineno, col,
-               std::string(what) + " index '" + tok + "' is not a vertex number (1.." +
-                   std::to_string(vertices_total) + ", or negative: relative to the last)");
-        long resolved =
-            idx > 0 ? idx : vertices + idx + 1;  // negative: relative to the vertices so far
-        if (resolved < 1 || resolved > vertices_total)
-          fail(lineno, col,
-               std::string(what) + " uses vertex " + std::to_string(idx) + ", but the file has " +
-                   std::to_string(vertices_total) + " vertices");
-      }
-      const size_t need = kind == 'f' ? 3 : kind == 'l' ? 2 : 1;
-      if (tokens.size() < need)
-        fail(lineno, 1,
-             std::string(what) + " needs at least " + std::to_string(need) + " vertices (got " +
-                 std::to_string(tokens.size()) + ")");
+      return;
     }
-  }
+    const char* what = kind == 'f' ? "face" : kind == 'p' ? "point" : "line";
+    while (next_token(i, col)) {
+      ++count;
+      const std::string first = tok.substr(0, tok.find('/'));
+      char* end = nullptr;
+      errno = 0;
+      long idx = std::strtol(first.c_str(), &end, 10);
+      if (first.empty() || *end != '\0' || idx == 0 || errno == ERANGE)
+        fail(lineno, col,
+             std::string(what) + " index '" + tok + "' is not a vertex number (1.." +
+                 std::to_string(vertices_total) + ", or negative: relative to the last)");
+      long resolved =
+          idx > 0 ? idx : vertices + idx + 1;  // negative: relative to the vertices so far
+      if (resolved < 1 || resolved > vertices_total)
+        fail(lineno, col,
+             std::string(what) + " uses vertex " + std::to_string(idx) + ", but the file has " +
+                 std::to_string(vertices_total) + " vertices");
+    }
+    const size_t need = kind == 'f' ? 3 : kind == 'l' ? 2 : 1;
+    if (count < need)
+      fail(lineno, 1,
+           std::string(what) + " needs at least " + std::to_string(need) + " vertices (got " +
+               std::to_string(count) + ")");
+  });
 }
 
 TriMesh load_obj(const std::string& path, const MeshTransform& xf) {
@@ -112,14 +125,27 @@ TriMesh load_obj(const std::string& path, const MeshTransform& xf) {
 }
 
 TriMesh load_obj_text(const std::string& text, const std::string& path, const MeshTransform& xf) {
-  check_obj_text(path, text);
   tinyobj::ObjReaderConfig config;
   config.triangulate = true;
   config.vertex_color = false;
   config.mtl_search_path = "";
   tinyobj::ObjReader reader;
-  // Materials are irrelevant for a head: parse from a string so mtllib lines are ignored.
-  if (!reader.ParseFromString(text, "", config)) {
+  // The check and the parse read the text side by side; the check's located error
+  // comes first, as if it had run alone before the parse.
+  std::exception_ptr problem;
+  bool parsed = false;
+  tbb::parallel_invoke(
+      [&] {
+        try {
+          check_obj_text(path, text);
+        } catch (...) {
+          problem = std::current_exception();
+        }
+      },
+      // Materials are irrelevant for a head: parse from a string so mtllib lines are ignored.
+      [&] { parsed = reader.ParseFromString(text, "", config); });
+  if (problem) std::rethrow_exception(problem);
+  if (!parsed) {
     std::string err = reader.Error();
     // tinyobjloader writes "... (line N.)": turn it into file:N: reason.
     std::smatch m;

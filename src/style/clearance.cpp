@@ -93,7 +93,8 @@ void measure_slice(const accel::MeshQuery& head, float need, const std::array<Ve
 }  // namespace
 
 std::vector<Vec3> measure_pushes(const ClearanceCheck& check, const std::vector<BezierChain>& P,
-                                 const std::vector<uint8_t>& active, std::vector<float>* margin) {
+                                 const std::vector<uint8_t>& active, std::vector<float>* margin,
+                                 PushSize size) {
   const VolumeCorners& corners = check.corners;
   // The corner curves' own samples, once per curve for all the volumes sharing it.
   std::vector<uint32_t> slot(P.size(), UINT32_MAX);
@@ -139,13 +140,26 @@ std::vector<Vec3> measure_pushes(const ClearanceCheck& check, const std::vector<
     }
     // The largest deficit, first in (u, v, t) order.
     float worst = 0, largest = -INFINITY;
+    int worst_i = 0, worst_k = 0;
     for (int i = 0; i < kGrid * kGrid; ++i)
       for (int k = 0; k < kSteps; ++k) {
         float deficit = slices[k].deficit[i];
-        if (deficit > worst)
-          worst = deficit, push[q] = slices[k].normal[i] * (1.2f * deficit + 1e-5f);
+        if (deficit > worst) worst = deficit, worst_i = i, worst_k = k;
         largest = std::max(largest, deficit);
       }
+    if (worst > 0) {
+      // Each corner curve moves by the push, all but its root, so the worst sample
+      // moves by the blend of the corners' moved fractions there.
+      float fraction = 1;
+      if (size == PushSize::sample) {
+        const auto w = bilinear_weights((worst_i / kGrid) / float(kGrid - 1),
+                                        (worst_i % kGrid) / float(kGrid - 1));
+        const float t = float(worst_k + 1) / kSteps;
+        fraction = 0;
+        for (int i = 0; i < 4; ++i) fraction += w[i] * moved_fraction(P[c[i]].segments(), t);
+      }
+      push[q] = slices[worst_k].normal[worst_i] * (1.2f * worst / fraction + 1e-5f);
+    }
     if (margin) (*margin)[q] = -largest;
   });
   return push;

@@ -144,6 +144,13 @@ float required_clearance(float clearance, const Vec3& x, const Vec3& root) {
   return clearance * smoothstep01(glm::length(x - root) / kRootRamp);
 }
 
+float moved_fraction(int segments, float t) {
+  const auto [s, u] = chain_locate(segments, t);
+  if (s > 0) return 1.0f;
+  const float r = 1 - u;
+  return 1 - r * r * r;
+}
+
 float deficit_growth(float clearance) {
   return 1.0f + 1.5f * clearance / kRootRamp;
 }
@@ -161,7 +168,7 @@ void keep_edge_clearance(const accel::MeshQuery& head, float clearance, BezierCh
   bound.fill(INFINITY);
   const float growth = deficit_growth(clearance);
   for (int iter = 0; iter < 16; ++iter) {
-    float worst = 0;
+    float worst = 0, t_worst = 1;
     Vec3 push(0), last(0);
     float last_sd = -INFINITY;
     for (int k = 1; k <= kSamples; ++k) {
@@ -181,13 +188,20 @@ void keep_edge_clearance(const accel::MeshQuery& head, float clearance, BezierCh
       const float sd = probe_distance(head, x, req + kEdgeProbeReach, lower, &n).sd;
       const float deficit = req - sd;
       bound[k] = deficit, last = x, last_sd = sd;
-      if (deficit > worst) worst = deficit, push = n;
+      if (deficit > worst) worst = deficit, push = n, t_worst = t;
     }
     if (worst <= 0) break;
-    const Vec3 step = push * (1.2f * worst + 1e-5f);
+    // The root stays on the scalp, so a sample on the first segment moves by only
+    // moved_fraction of the step: the step is sized so that the worst sample itself
+    // moves by 1.2 times its deficit (with a step of the deficit alone, a deficit
+    // near the root, where the ramp puts most of them, shrinks only geometrically).
+    const Vec3 step = push * (1.2f * worst / moved_fraction(c.segments(), t_worst) + 1e-5f);
     for (size_t i = 1; i < c.points.size(); ++i) c.points[i] += step;
+    // Sample k moves by moved_fraction of the step exactly (the root stays), and its
+    // deficit by at most deficit_growth times that.
     const float moved = glm::length(step);
-    for (float& b : bound) b += growth * moved;
+    for (int k = 1; k <= kSamples; ++k)
+      bound[k] += growth * moved * moved_fraction(c.segments(), float(k) / kSamples);
   }
 }
 

@@ -165,8 +165,9 @@ std::vector<BezierChain> cut_and_curl(const Trim& trim, const ClearanceCheck& ch
   // curves stay exact cuts of the curves they came from.
   std::vector<uint8_t> active = trim.changed_volumes(out);
   for (int pass = 0; pass < 8 && !active.empty(); ++pass)
-    active =
-        apply_pushes(check.corners, measure_pushes(check, trim.apply(pool, nullptr), active), pool);
+    active = apply_pushes(
+        check.corners,
+        measure_pushes(check, trim.apply(pool, nullptr), active, nullptr, PushSize::deficit), pool);
   const auto& cuts = trim.params.cuts;
   std::vector<size_t> reached(cuts.size(), 0);
   std::vector<BezierChain> result = trim.apply(pool, &reached);

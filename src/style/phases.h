@@ -102,6 +102,11 @@ Probe probe_distance(const accel::MeshQuery& head, const Vec3& x, float cap, flo
 /// scalp, ramping to `clearance` once x is kRootRamp from the root.
 float required_clearance(float clearance, const Vec3& x, const Vec3& root);
 
+/// How far the point at parameter t of a chain of `segments` segments moves when
+/// every control point but the root moves by one unit: 1 - (1 - u)^3 on the first
+/// segment (u its local parameter), 1 beyond.
+float moved_fraction(int segments, float t);
+
 /// How fast a sample's clearance deficit can grow as the sample moves: 1 for
 /// the distance, plus the root ramp's steepest slope (smoothstep' = 1.5).
 float deficit_growth(float clearance);
@@ -167,12 +172,24 @@ struct ClearanceCheck {
 std::vector<float> interior_clearance(const StyleParams& params, const GroupPlan& plan,
                                       const Styled& out);
 
+/// How a volume's push is sized from its worst sample's deficit d.
+enum class PushSize {
+  /// 1.2 d along the head normal there. The cut passes: they measure trimmed curves
+  /// but move their sources, which the cuts then trim again elsewhere.
+  deficit,
+  /// Enough to move that sample by 1.2 d, although the curves' roots stay on the
+  /// scalp (see moved_fraction): a push of 1.2 d shrinks a deficit near the root
+  /// only geometrically, and leaves one after every pass.
+  sample,
+};
+
 /// For each active volume, the push its corner curves in P need (zero if none),
 /// from a 5x5 (u,v) grid and 16 samples in t; `margin`, if given, receives each
 /// measured volume's smallest (distance - required clearance).
 std::vector<Vec3> measure_pushes(const ClearanceCheck& check, const std::vector<BezierChain>& P,
                                  const std::vector<uint8_t>& active,
-                                 std::vector<float>* margin = nullptr);
+                                 std::vector<float>* margin = nullptr,
+                                 PushSize size = PushSize::sample);
 
 /// Moves every non-root control point of each pushed curve; a curve shared by
 /// several volumes takes the largest push asked of it, in volume order. Returns

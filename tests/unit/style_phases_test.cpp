@@ -197,14 +197,31 @@ TEST(StylePhases, EdgeCurvesStartAtTheirVertexAndKeepTheClearance) {
           Vec3 x = curve.eval(k / 32.0f), normal;
           float deficit = required_clearance(p.clearance, x, curve.points[0]) -
                           signed_distance(*f.head, x, &normal);
-          bad += deficit > 1e-4f;  // the push loop's 16 rounds leave a few a little short
+          bad += deficit > 1e-5f;  // float slack only: the push loop converges
           worst = std::max(worst, deficit);
           ++n;
         }
       }
   }
-  EXPECT_LT(bad, n / 100) << "of " << n << " samples, worst deficit " << worst;
-  EXPECT_LT(worst, 0.05f * p.clearance);
+  // Before the pushes were sized for the sample they are for (moved_fraction), 531
+  // of the 1,370 curves ran out of rounds with deficits up to 1e-3 left.
+  EXPECT_EQ(bad, 0u) << "of " << n << " samples, worst deficit " << worst;
+}
+
+TEST(StylePhases, MovedFractionIsHowFarAPointMovesWithTheRootFixed) {
+  // Moving every control point but the root by v moves the point at t by
+  // moved_fraction(t) v: on the first segment the root's Bernstein weight stays.
+  BezierChain c;
+  for (int i = 0; i < 7; ++i) c.points.push_back(Vec3(0.1f * i, std::sin(float(i)), 0.3f * i * i));
+  BezierChain moved = c;
+  const Vec3 v(0.02f, -0.05f, 0.01f);
+  for (size_t i = 1; i < moved.points.size(); ++i) moved.points[i] += v;
+  for (float t : {1 / 32.0f, 0.1f, 0.3f, 0.5f, 0.75f, 1.0f}) {
+    const Vec3 d = moved.eval(t) - c.eval(t);
+    EXPECT_NEAR(glm::length(d - moved_fraction(c.segments(), t) * v), 0.0f, 1e-6f) << t;
+  }
+  EXPECT_FLOAT_EQ(moved_fraction(2, 0.25f), 1 - 0.125f);
+  EXPECT_FLOAT_EQ(moved_fraction(2, 0.75f), 1.0f);
 }
 
 TEST(StylePhases, CappedQueriesAgreeWithTheFullOneWhereTheHeadIsNear) {

@@ -126,13 +126,15 @@ std::vector<uint8_t> Trim::changed_volumes(const Styled& out) const {
 }
 
 std::vector<BezierChain> Trim::apply(const std::vector<BezierChain>& src,
-                                     std::vector<size_t>* reached) const {
+                                     std::vector<size_t>* reached,
+                                     const std::vector<uint8_t>* only) const {
   std::vector<BezierChain> P = src;
   // Each curve on its own, in parallel: the cuts in order, then the tip curl.
   std::vector<std::function<float(const Vec3&)>> f;
   for (const Cut& cut : params.cuts) f.push_back(cut_function(cut, ellipse));
   std::vector<uint8_t> cut_at(reached ? P.size() * params.cuts.size() : 0, 0);
   tbb::parallel_for(size_t(0), P.size(), [&](size_t idx) {
+    if (only && !(*only)[idx]) return;
     for (size_t k = 0; k < params.cuts.size(); ++k) {
       if (!plan.in_cut[k][curve_group[idx]]) continue;
       float t = cut_parameter(params.cuts[k], f[k], P[idx]);
@@ -164,10 +166,17 @@ std::vector<BezierChain> cut_and_curl(const Trim& trim, const ClearanceCheck& ch
   // curled volumes, push their *uncut* curves and cut again, so the final
   // curves stay exact cuts of the curves they came from.
   std::vector<uint8_t> active = trim.changed_volumes(out);
-  for (int pass = 0; pass < 8 && !active.empty(); ++pass)
+  for (int pass = 0; pass < 8 && !active.empty(); ++pass) {
+    // Only the active volumes' curves are measured, so only they need trimming.
+    std::vector<uint8_t> used(pool.size(), 0);
+    for (size_t q = 0; q < active.size(); ++q)
+      if (active[q])
+        for (size_t idx : check.corners[q]) used[idx] = 1;
     active = apply_pushes(
         check.corners,
-        measure_pushes(check, trim.apply(pool, nullptr), active, nullptr, PushSize::deficit), pool);
+        measure_pushes(check, trim.apply(pool, nullptr, &used), active, nullptr, PushSize::deficit),
+        pool);
+  }
   const auto& cuts = trim.params.cuts;
   std::vector<size_t> reached(cuts.size(), 0);
   std::vector<BezierChain> result = trim.apply(pool, &reached);

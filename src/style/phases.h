@@ -217,8 +217,9 @@ struct Trim {
   /// Per volume: 1 if its group is cut or curled.
   std::vector<uint8_t> changed_volumes(const Styled& out) const;
   /// The cut and curled copy of `pool`; reached[k] counts the curves cut k reaches.
-  std::vector<BezierChain> apply(const std::vector<BezierChain>& pool,
-                                 std::vector<size_t>* reached) const;
+  /// With `only`, the curves it marks 0 are copied as they are.
+  std::vector<BezierChain> apply(const std::vector<BezierChain>& pool, std::vector<size_t>* reached,
+                                 const std::vector<uint8_t>* only = nullptr) const;
 };
 
 /// Cuts and curls (METHOD §4) with the interior check redone on the result:

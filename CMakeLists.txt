@@ -75,7 +75,19 @@ tressel_module(render DEPENDS core accel hair scene PRIVATE_LIBS TBB::tbb)
 pkg_check_modules(EPOXY REQUIRED IMPORTED_TARGET epoxy)
 tressel_module(raster DEPENDS core hair scene PRIVATE_LIBS PkgConfig::EPOXY)
 tressel_module(still DEPENDS core accel scene PRIVATE render raster hair)
-tressel_module(image DEPENDS core PRIVATE_LIBS PkgConfig::OIIO)
+# image: files and comparisons; its OpenImageIO side is the shared module
+# libtressel_oiio.so (src/oiio, image/plugin.h), loaded on the first image read or
+# written, so that processes which touch no image do not load OpenImageIO's 260
+# shared libraries (0.7 s and 100 MB before main).
+tressel_module(image DEPENDS core PRIVATE_LIBS ${CMAKE_DL_LIBS})
+target_compile_definitions(tressel_image PRIVATE TRESSEL_PLUGIN_DIR="${CMAKE_BINARY_DIR}")
+tressel_module(oiio NO_LIBRARY DEPENDS core image PRIVATE_LIBS PkgConfig::OIIO)
+add_library(tressel_oiio MODULE src/oiio/oiio.cpp)
+target_include_directories(tressel_oiio PRIVATE ${CMAKE_SOURCE_DIR}/src ${CMAKE_BINARY_DIR}/generated)
+target_link_libraries(tressel_oiio PRIVATE PkgConfig::OIIO glm::glm)
+set_target_properties(tressel_oiio PROPERTIES CXX_VISIBILITY_PRESET hidden
+                      LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+add_dependencies(tressel_image tressel_oiio)  # whatever links image gets the module built
 
 # The command (src/cli, an executable rather than a library).
 # NO_LIBRARY: only its fences; the executable below links what it declares.

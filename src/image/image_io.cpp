@@ -1,42 +1,88 @@
+// The image module: the temporary-then-rename rule, the PNG's tone mapping and the
+// comparisons' checks here; the OpenImageIO work in libtressel_oiio.so
+// (image/plugin.h), loaded on the first image read or written.
 #include "image/image_io.h"
 
-#include <OpenImageIO/imagebuf.h>
-#include <OpenImageIO/imagebufalgo.h>
-#include <OpenImageIO/imageio.h>
+#include <dlfcn.h>
+#include <malloc.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
+#include <cstdlib>
+#include <vector>
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "image/plugin.h"
 
 namespace tressel::image {
 
-namespace OIIO = OIIO_NAMESPACE;
-
 namespace {
 
-/// Writes `spec`/`pixels` with the plugin `format` to a temporary file of
-/// `outputs` (renamed by its commit), or of its own set when there is none.
-void write_atomically(const std::string& path, const char* format, const OIIO::ImageSpec& spec,
-                      OIIO::TypeDesc type, const void* pixels, AtomicOutputs* outputs) {
+/// The directory of the running executable, or "" if unknown.
+std::string executable_dir() {
+  std::vector<char> buf(4096);
+  const ssize_t n = readlink("/proc/self/exe", buf.data(), buf.size() - 1);
+  if (n <= 0) return "";
+  std::string path(buf.data(), size_t(n));
+  const auto slash = path.find_last_of('/');
+  return slash == std::string::npos ? "" : path.substr(0, slash);
+}
+
+const Plugin* load_plugin() {
+  // $TRESSEL_IMAGE_PLUGIN if set; else beside the executable, or one folder up (the
+  // tests and tools live in subfolders of the build tree); else the build tree's.
+  std::vector<std::string> tried;
+  if (const char* env = std::getenv("TRESSEL_IMAGE_PLUGIN"); env && *env) {
+    tried.push_back(env);
+  } else {
+    const std::string dir = executable_dir();
+    if (!dir.empty())
+      tried.push_back(dir + "/" + kPluginFile), tried.push_back(dir + "/../" + kPluginFile);
+    tried.push_back(std::string(TRESSEL_PLUGIN_DIR) + "/" + kPluginFile);
+  }
+  std::string errors;
+  for (const std::string& path : tried) {
+    if (access(path.c_str(), F_OK) != 0) continue;
+    void* handle = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
+    if (!handle) {
+      errors += std::string("; ") + dlerror();
+      continue;
+    }
+    using Entry = const Plugin* (*)();
+    auto entry = reinterpret_cast<Entry>(dlsym(handle, kPluginEntry));
+    const Plugin* p = entry ? entry() : nullptr;
+    if (p && p->version == kPluginVersion) return p;  // kept loaded for the process
+    errors += "; " + path + ": not Tressel's image module of this version";
+    dlclose(handle);
+  }
+  std::string list;
+  for (const std::string& t : tried) list += (list.empty() ? "" : ", ") + t;
+  throw ExternalError(std::string("cannot load Tressel's OpenImageIO module ") + kPluginFile +
+                      " (looked for " + list + ")" + errors +
+                      "; build it with the rest (cmake --build), or point TRESSEL_IMAGE_PLUGIN "
+                      "at it");
+}
+
+const Plugin& plugin() {
+  // Once per process (thread-safe). OpenImageIO's libraries add about 100 MB of
+  // resident pages: the heap that the render freed goes back to the system first,
+  // so that they do not come on top of it in the peak.
+  static const Plugin* p = (malloc_trim(0), load_plugin());
+  return *p;
+}
+
+/// Writes through `write(tmp, error)` to a temporary file of `outputs` (renamed by
+/// its commit), or of its own set when there is none.
+template <class Write>
+void write_atomically(const std::string& path, AtomicOutputs* outputs, Write&& write) {
+  const Plugin& p = plugin();  // before a temporary name exists
   AtomicOutputs own;
   AtomicOutputs& set = outputs ? *outputs : own;
-  std::string tmp = set.add(path);
-  auto out = OIIO::ImageOutput::create(format);
-  if (!out)
-    throw ExternalError("OpenImageIO: no writer for " + std::string(format) + ": " +
-                        OIIO::geterror());
-  if (!out->open(tmp, spec)) {
-    std::string err = out->geterror();
-    throw ExternalError("cannot write " + path + ": " + err);
-  }
-  bool ok = out->write_image(type, pixels);
-  std::string err = ok ? "" : out->geterror();
-  ok = out->close() && ok;
-  if (!ok)
-    throw ExternalError("cannot write " + path + ": " + (err.empty() ? out->geterror() : err));
+  const std::string tmp = set.add(path);
+  std::string error;
+  if (!write(p, tmp, error)) throw ExternalError("cannot write " + path + ": " + error);
   if (!outputs) own.commit();
 }
 
@@ -44,83 +90,6 @@ float srgb_encode(float x) {
   x = std::clamp(x, 0.0f, 1.0f);
   return x <= 0.0031308f ? 12.92f * x : 1.055f * std::pow(x, 1.0f / 2.4f) - 0.055f;
 }
-
-OIIO::ImageBuf to_buf(const Image& img, int channels) {
-  OIIO::ImageSpec spec(img.width, img.height, channels, OIIO::TypeDesc::FLOAT);
-  OIIO::ImageBuf buf(spec);
-  std::vector<float> px(size_t(img.width) * img.height * channels);
-  for (size_t i = 0; i < size_t(img.width) * img.height; ++i)
-    for (int c = 0; c < channels; ++c) px[i * channels + c] = img.data[i * img.channels.size() + c];
-  buf.set_pixels(OIIO::ROI::All(), OIIO::TypeDesc::FLOAT, px.data());
-  return buf;
-}
-
-}  // namespace
-
-std::string preview_path(const std::string& exr_path) {
-  std::string p = exr_path;
-  auto dot = p.find_last_of('.');
-  auto slash = p.find_last_of('/');
-  if (dot != std::string::npos && (slash == std::string::npos || dot > slash)) p = p.substr(0, dot);
-  return p + ".png";
-}
-
-void write_exr(const std::string& path, const Image& img, AtomicOutputs* outputs) {
-  OIIO::ImageSpec spec(img.width, img.height, img.nchannels(), OIIO::TypeDesc::FLOAT);
-  // A tile's data window is its region; the display window is the whole frame, so
-  // oiiotool --over / --paste puts tiles back together.
-  spec.x = img.x, spec.y = img.y;
-  spec.full_x = 0, spec.full_y = 0;
-  spec.full_width = img.frame_width(), spec.full_height = img.frame_height();
-  spec.channelnames = img.channels;
-  spec.alpha_channel = img.channel("A");
-  spec.z_channel = img.channel("Z");
-  spec.attribute("compression", "zip");
-  spec.attribute("Software", "Tressel");
-  // OpenEXR gets a DateTime unless one is given: a fixed one keeps the same
-  // image byte-identical from run to run.
-  spec.attribute("DateTime", "2000:01:01 00:00:00");
-  for (const auto& [name, text] : img.attributes) spec.attribute(name, text);
-  write_atomically(path, "openexr", spec, OIIO::TypeDesc::FLOAT, img.data.data(), outputs);
-}
-
-void write_png_preview(const std::string& path, const Image& img, float exposure,
-                       AtomicOutputs* outputs) {
-  const int a = img.channel("A");
-  const int nc = a >= 0 ? 4 : 3;
-  std::vector<uint8_t> px(size_t(img.width) * img.height * nc);
-  for (int y = 0; y < img.height; ++y)
-    for (int x = 0; x < img.width; ++x) {
-      const float* p = img.pixel(x, y);
-      uint8_t* q = &px[(size_t(y) * img.width + x) * nc];
-      for (int c = 0; c < 3; ++c)
-        q[c] = uint8_t(std::lround(255.0f * srgb_encode(p[c] * exposure)));
-      // The background is part of the picture, so the preview stays opaque.
-      if (nc == 4) q[3] = 255;
-    }
-  OIIO::ImageSpec spec(img.width, img.height, nc, OIIO::TypeDesc::UINT8);
-  write_atomically(path, "png", spec, OIIO::TypeDesc::UINT8, px.data(), outputs);
-}
-
-Image read_image(const std::string& path) {
-  auto in = OIIO::ImageInput::open(path);
-  if (!in) throw InputError(path + ": cannot read image: " + OIIO::geterror());
-  const OIIO::ImageSpec& spec = in->spec();
-  Image img(spec.width, spec.height, spec.channelnames);
-  img.x = spec.x - spec.full_x, img.y = spec.y - spec.full_y;
-  img.full_width = spec.full_width, img.full_height = spec.full_height;
-  for (const auto& a : spec.extra_attribs) {  // Tressel's and Cryptomatte's attributes
-    const std::string name = a.name().string();
-    if ((name.rfind("tressel/", 0) == 0 || name.rfind("cryptomatte/", 0) == 0) &&
-        a.type() == OIIO::TypeDesc::STRING)
-      img.attributes.push_back({name, a.get_string()});
-  }
-  if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, img.data.data()))
-    throw InputError(path + ": cannot read image: " + in->geterror());
-  return img;
-}
-
-namespace {
 
 void check_comparable(const Image& a, const Image& b, int channels) {
   auto window = [](const Image& i) {
@@ -135,57 +104,66 @@ void check_comparable(const Image& a, const Image& b, int channels) {
                      std::to_string(b.nchannels()) + " channels)");
 }
 
-/// Both images' first `channels` as buffers, blurred by a Gaussian of `blur_radius` px.
-std::pair<OIIO::ImageBuf, OIIO::ImageBuf> blurred(const Image& a, const Image& b, int channels,
-                                                  float blur_radius) {
-  OIIO::ImageBuf A = to_buf(a, channels), B = to_buf(b, channels);
-  if (blur_radius > 0) {
-    OIIO::ImageBuf k =
-        OIIO::ImageBufAlgo::make_kernel("gaussian", 2 * blur_radius, 2 * blur_radius);
-    A = OIIO::ImageBufAlgo::convolve(A, k);
-    B = OIIO::ImageBufAlgo::convolve(B, k);
-  }
-  return {std::move(A), std::move(B)};
+}  // namespace
+
+std::string preview_path(const std::string& exr_path) {
+  std::string p = exr_path;
+  auto dot = p.find_last_of('.');
+  auto slash = p.find_last_of('/');
+  if (dot != std::string::npos && (slash == std::string::npos || dot > slash)) p = p.substr(0, dot);
+  return p + ".png";
 }
 
-}  // namespace
+void write_exr(const std::string& path, const Image& img, AtomicOutputs* outputs) {
+  write_atomically(path, outputs, [&](const Plugin& p, const std::string& tmp, std::string& e) {
+    return p.write_exr(tmp, img, e);
+  });
+}
+
+void write_png_preview(const std::string& path, const Image& img, float exposure,
+                       AtomicOutputs* outputs) {
+  const int a = img.channel("A");
+  const int nc = a >= 0 ? 4 : 3;
+  std::vector<unsigned char> px(size_t(img.width) * img.height * nc);
+  for (int y = 0; y < img.height; ++y)
+    for (int x = 0; x < img.width; ++x) {
+      const float* p = img.pixel(x, y);
+      unsigned char* q = &px[(size_t(y) * img.width + x) * nc];
+      for (int c = 0; c < 3; ++c)
+        q[c] = static_cast<unsigned char>(std::lround(255.0f * srgb_encode(p[c] * exposure)));
+      // The background is part of the picture, so the preview stays opaque.
+      if (nc == 4) q[3] = 255;
+    }
+  write_atomically(path, outputs, [&](const Plugin& p, const std::string& tmp, std::string& e) {
+    return p.write_png(tmp, img.width, img.height, nc, px.data(), e);
+  });
+}
+
+Image read_image(const std::string& path) {
+  Image img;
+  std::string error;
+  if (!plugin().read_image(path, img, error))
+    throw InputError(path + ": cannot read image: " + error);
+  return img;
+}
 
 TileComparison compare_tiles(const Image& a, const Image& b, float blur_radius, int tile,
                              double threshold) {
   check_comparable(a, b, 3);
-  auto [A, B] = blurred(a, b, 3, blur_radius);
   TileComparison t;
-  const int tx = a.width / tile, ty = a.height / tile;
-  std::vector<float> pa(size_t(tile) * tile * 3), pb(pa.size());
-  for (int j = 0; j < ty; ++j)
-    for (int i = 0; i < tx; ++i) {
-      OIIO::ROI roi(i * tile, (i + 1) * tile, j * tile, (j + 1) * tile, 0, 1, 0, 3);
-      A.get_pixels(roi, OIIO::TypeDesc::FLOAT, pa.data());
-      B.get_pixels(roi, OIIO::TypeDesc::FLOAT, pb.data());
-      double sum = 0, signed_sum = 0;
-      for (size_t k = 0; k < pa.size(); ++k)
-        sum += std::fabs(double(pa[k]) - pb[k]), signed_sum += double(pa[k]) - pb[k];
-      const double mean = sum / double(pa.size());
-      ++t.tiles;
-      if (mean > threshold) ++t.over;
-      if (mean > t.worst)
-        t.worst = mean, t.worst_signed = signed_sum / double(pa.size()), t.worst_x = i * tile,
-        t.worst_y = j * tile;
-    }
+  std::string error;
+  if (!plugin().compare_tiles(a, b, blur_radius, tile, threshold, t, error))
+    throw ExternalError("OpenImageIO: comparing images: " + error);
   return t;
 }
 
 Comparison compare(const Image& a, const Image& b, int channels, float threshold,
                    float blur_radius) {
   check_comparable(a, b, channels);
-  auto [A, B] = blurred(a, b, channels, blur_radius);
-  auto r = OIIO::ImageBufAlgo::compare(A, B, threshold, threshold);
   Comparison c;
-  c.mean_error = r.meanerror;
-  c.max_error = r.maxerror;
-  c.rmse = r.rms_error;
-  c.psnr = r.PSNR;
-  c.fraction_over = double(r.nfail) / double(size_t(a.width) * a.height);
+  std::string error;
+  if (!plugin().compare(a, b, channels, threshold, blur_radius, c, error))
+    throw ExternalError("OpenImageIO: comparing images: " + error);
   return c;
 }
 

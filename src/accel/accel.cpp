@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cfloat>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -192,9 +193,19 @@ MeshQuery::MeshQuery(Device& device, const TriMesh& mesh) : device_(device), mes
     const auto& t = mesh.triangles[i];
     Triangle& r = tris_[i];
     r.a = mesh.positions[t[0]], r.b = mesh.positions[t[1]], r.c = mesh.positions[t[2]];
-    const Vec3 ng = glm::cross(r.b - r.a, r.c - r.a);
-    const float l = glm::length(ng);
-    r.n = l > 0 && std::isfinite(l) ? ng / l : Vec3(0);
+    // The computed normal's direction is off by about eps |ab| |ac| / |ab x ac|
+    // (worse for a sliver), times the corners' size over the edges' (b - a loses
+    // that much): the rejection widens its slack by a generous multiple of that,
+    // and a triangle whose normal is that uncertain is never rejected.
+    const Vec3 ab = r.b - r.a, ac = r.c - r.a;
+    const Vec3 ng = glm::cross(ab, ac);
+    const float l = glm::length(ng), la = glm::length(ab), lc = glm::length(ac);
+    const float size = std::max({glm::length(r.a), glm::length(r.b), glm::length(r.c)});
+    const float tol =
+        l > 0 ? 64 * FLT_EPSILON * (la * lc / l) * (1 + size / std::min(la, lc)) : INFINITY;
+    const bool usable = l > 0 && std::isfinite(l) && tol < 1e-2f;
+    r.n = usable ? ng / l : Vec3(0);
+    r.tol = usable ? tol : 0.0f;
   }
   Bounds3 b = mesh.bounds();
   far_ = 4.0f * glm::length(b.extent()) + 1.0f;
@@ -241,7 +252,8 @@ bool closest_callback(RTCPointQueryFunctionArguments* args) {
   // keep is dropped, and the answer stays the same.
   const Vec3 pa = q->p - tri.a;
   const float s = glm::dot(tri.n, pa);
-  if (std::fabs(s) > r * 1.0001f + 2e-6f * (std::fabs(pa.x) + std::fabs(pa.y) + std::fabs(pa.z)) +
+  if (std::fabs(s) > r * 1.0001f +
+                         (2e-6f + tri.tol) * (std::fabs(pa.x) + std::fabs(pa.y) + std::fabs(pa.z)) +
                          1e-6f * (1 + std::fabs(q->p.x) + std::fabs(q->p.y) + std::fabs(q->p.z)))
     return false;
   Vec3 cp = closest_point_on_triangle(q->p, tri.a, tri.b, tri.c);

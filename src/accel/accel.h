@@ -77,7 +77,8 @@ class MeshQuery {
   /// exact point-triangle test.
   struct Triangle {
     Vec3 a, b, c;
-    Vec3 n;  ///< unit normal (zero for a degenerate triangle, which is never rejected)
+    Vec3 n;     ///< unit normal (zero for a sliver, which is never rejected)
+    float tol;  ///< a bound on n's float error (relative), widening the rejection's slack
   };
 
  private:

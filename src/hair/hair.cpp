@@ -319,7 +319,7 @@ Strands make_strands(const style::Styled& styled, const HairParams& params, uint
   s.color.reserve(hairs);
   s.knot_uv.reserve(knots);
   if (any_curl) s.curled.reserve(hairs);
-  for (const Strands& p : parts) {
+  for (Strands& p : parts) {
     const uint32_t base = uint32_t(s.points.size());
     for (size_t h = 1; h < p.offset.size(); ++h) s.offset.push_back(base + p.offset[h]);
     s.points.insert(s.points.end(), p.points.begin(), p.points.end());
@@ -330,6 +330,7 @@ Strands make_strands(const style::Styled& styled, const HairParams& params, uint
     s.color.insert(s.color.end(), p.color.begin(), p.color.end());
     s.curled.insert(s.curled.end(), p.curled.begin(), p.curled.end());
     s.knot_uv.insert(s.knot_uv.end(), p.knot_uv.begin(), p.knot_uv.end());
+    p = Strands();  // freed as it is joined: the peak stays near one copy of the hair
   }
   return s;
 }

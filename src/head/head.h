@@ -27,8 +27,9 @@ struct MeshTransform {
   Vec3 translation{0};
 };
 
-/// Checks an OBJ text line by line before tinyobjloader reads it (it reads a
-/// malformed number as 0 and an index out of range without a word): no NUL
+/// Checks an OBJ text line by line for what tinyobjloader does not report (it
+/// reads a malformed number as 0 and an index out of range without a word;
+/// load_obj_text runs the two side by side, the check's error first): no NUL
 /// byte; every `v` has 3 finite coordinates within kMaxCoordinate; every
 /// index of `f`, `l` and `p` names an existing vertex. Throws InputError
 /// "file:line:col: reason".

@@ -132,19 +132,27 @@ TriMesh load_obj_text(const std::string& text, const std::string& path, const Me
   tinyobj::ObjReader reader;
   // The check and the parse read the text side by side; the check's located error
   // comes first, as if it had run alone before the parse.
-  std::exception_ptr problem;
+  std::exception_ptr check_problem, parse_problem;
   bool parsed = false;
   tbb::parallel_invoke(
       [&] {
         try {
           check_obj_text(path, text);
         } catch (...) {
-          problem = std::current_exception();
+          check_problem = std::current_exception();
         }
       },
-      // Materials are irrelevant for a head: parse from a string so mtllib lines are ignored.
-      [&] { parsed = reader.ParseFromString(text, "", config); });
-  if (problem) std::rethrow_exception(problem);
+      [&] {
+        try {
+          // Materials are irrelevant for a head: parse from a string so mtllib lines are
+          // ignored.
+          parsed = reader.ParseFromString(text, "", config);
+        } catch (...) {
+          parse_problem = std::current_exception();
+        }
+      });
+  if (check_problem) std::rethrow_exception(check_problem);
+  if (parse_problem) std::rethrow_exception(parse_problem);
   if (!parsed) {
     std::string err = reader.Error();
     // tinyobjloader writes "... (line N.)": turn it into file:N: reason.

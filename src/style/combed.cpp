@@ -159,8 +159,9 @@ void keep_edge_clearance(const accel::MeshQuery& head, float clearance, BezierCh
   // Push every non-root control point out along the head normal at the sample
   // with the largest deficit, until no sample has one. Only a sample that can
   // have a deficit is measured (the result is the same as measuring all):
-  // - a push of length s moves each sample by at most s, so its deficit from
-  //   the previous round grows by at most deficit_growth * s;
+  // - a push of length s moves the sample at t by exactly moved_fraction(t) * s
+  //   (the root stays), so its deficit from the previous round grows by at most
+  //   deficit_growth times that;
   // - distance is 1-Lipschitz, so the last sample measured in this round, at
   //   signed distance d, bounds this one's from below by d - |x - x_last|.
   constexpr int kSamples = 32;

@@ -62,7 +62,8 @@ Ellipse fit_ellipse(const accel::MeshQuery& head, const Vec3& center) {
   return e;
 }
 
-BezierChain model_curve(const Ellipse& e, const Vec3& dir, float length, float c, float min_theta) {
+ModelCurve model_curve_parts(const Ellipse& e, const Vec3& dir, float length, float c,
+                             float min_theta, int arc_pieces) {
   // Work in the (r, y) half-plane of the direction's azimuth; x of Vec2 is r.
   Vec3 d = glm::normalize(dir);
   float horiz = std::sqrt(d.x * d.x + d.z * d.z);
@@ -98,12 +99,21 @@ BezierChain model_curve(const Ellipse& e, const Vec3& dir, float length, float c
   CubicBezier first{{to3(p[0]), to3(p[1]), to3(p[2]), to3(p[3])}};
   float s1 = first.length();
   BezierChain chain;
+  float fall = 0;
   if (length <= s1) {
     // Short hair ends on the arc: keep [0, t], then split it in two (the halves
     // of a de Casteljau split join C1 under the chain's uniform parametrization).
     CubicBezier kept = first.sub(0, param_at_length(first, length));
-    auto [l, r] = kept.split(0.5f);
-    chain.points = {l.p[0], l.p[1], l.p[2], l.p[3], r.p[1], r.p[2], r.p[3]};
+    if (arc_pieces == 2) {
+      auto [l, r] = kept.split(0.5f);
+      chain.points = {l.p[0], l.p[1], l.p[2], l.p[3], r.p[1], r.p[2], r.p[3]};
+    } else {  // uniform de Casteljau pieces join C1 the same way
+      chain.points = {kept.p[0]};
+      for (int i = 0; i < arc_pieces; ++i) {
+        const CubicBezier piece = kept.sub(float(i) / arc_pieces, float(i + 1) / arc_pieces);
+        chain.points.insert(chain.points.end(), {piece.p[1], piece.p[2], piece.p[3]});
+      }
+    }
   } else {
     float l2 = length - s1;
     // C1 at the join: the second segment's first handle mirrors the first's last.
@@ -115,12 +125,17 @@ BezierChain model_curve(const Ellipse& e, const Vec3& dir, float length, float c
     Vec3 tip = j - Vec3(0, l2, 0);
     chain.points = {
         first.p[0], first.p[1], first.p[2], j, j - Vec3(0, h, 0), tip + Vec3(0, l2 / 3, 0), tip};
+    fall = l2;
   }
   // Revolve into 3D about the vertical axis at the direction's azimuth.
   float phi = horiz > 1e-6f ? std::atan2(d.x, d.z) : 0.0f;
   Vec3 hdir = horizontal(phi);
   for (Vec3& q : chain.points) q = Vec3(e.axis.x, q.y, e.axis.z) + hdir * q.x;
-  return chain;
+  return {chain, fall};
+}
+
+BezierChain model_curve(const Ellipse& e, const Vec3& dir, float length, float c, float min_theta) {
+  return model_curve_parts(e, dir, length, c, min_theta, 2).chain;
 }
 
 float signed_distance(const accel::MeshQuery& head, const Vec3& x, Vec3* normal) {
@@ -148,7 +163,8 @@ float deficit_growth(float clearance) {
   return 1.0f + 1.5f * clearance / kRootRamp;
 }
 
-void keep_edge_clearance(const accel::MeshQuery& head, float clearance, BezierChain& c) {
+void keep_edge_clearance(const accel::MeshQuery& head, float clearance, BezierChain& c,
+                         BodyContact* body, float below) {
   // Push every non-root control point out along the head normal at the sample
   // with the largest deficit, until no sample has one. Only a sample that can
   // have a deficit is measured (the result is the same as measuring all):
@@ -181,6 +197,15 @@ void keep_edge_clearance(const accel::MeshQuery& head, float clearance, BezierCh
       const float sd = probe_distance(head, x, req + kEdgeProbeReach, lower, &n).sd;
       const float deficit = req - sd;
       bound[k] = deficit, last = x, last_sd = sd;
+      if (body && deficit > 0 && t > 0.5f && x.y < below) {
+        // Under the head (shoulders, back, chest): left to the drape, never measured again.
+        body->touches = true;
+        if (n.y > kBodyFacingUp)
+          body->rests |=
+              deficit > clearance + kDrapeDepth || glm::length(c.points.back() - x) > kDrapeLength;
+        bound[k] = -INFINITY;
+        continue;
+      }
       if (deficit > worst) worst = deficit, push = n;
     }
     if (worst <= 0) break;
@@ -191,10 +216,11 @@ void keep_edge_clearance(const accel::MeshQuery& head, float clearance, BezierCh
   }
 }
 
-BezierChain edge_curve(const accel::MeshQuery& head, const Ellipse& e, float clearance,
-                       const Vec3& P, const Vec3& dir, float length) {
+PlacedCurve place_model_curve(const accel::MeshQuery& head, const Ellipse& e, float clearance,
+                              const Vec3& P, const Vec3& dir, float length, int arc_pieces) {
   const float root_theta = std::asin(std::clamp((P.y - e.yc) / e.b, -1.0f, 1.0f));
-  BezierChain c = model_curve(e, dir, length, clearance, root_theta);
+  ModelCurve m = model_curve_parts(e, dir, length, clearance, root_theta, arc_pieces);
+  BezierChain& c = m.chain;
   // XZ correction: shift each control point horizontally by how far the head
   // reaches beyond the ellipse at its height; below the widest point keep the
   // shift of the widest point, so the hair keeps falling along gravity.
@@ -214,8 +240,14 @@ BezierChain edge_curve(const accel::MeshQuery& head, const Ellipse& e, float cle
   }
   Vec3 offset = P - c.points[0];
   for (Vec3& q : c.points) q += offset;
-  keep_edge_clearance(head, clearance, c);
-  return c;
+  return {std::move(c), m.fall, h};
+}
+
+BezierChain edge_curve(const accel::MeshQuery& head, const Ellipse& e, float clearance,
+                       const Vec3& P, const Vec3& dir, float length, BodyContact* body) {
+  PlacedCurve m = place_model_curve(head, e, clearance, P, dir, length, 2);
+  keep_edge_clearance(head, clearance, m.chain, m.fall > 0 ? body : nullptr, body_height(e));
+  return m.chain;
 }
 
 CurvePool edge_curves(const scalp::Scalp& scalp, const accel::MeshQuery& head, const Ellipse& e,
@@ -239,7 +271,11 @@ CurvePool edge_curves(const scalp::Scalp& scalp, const accel::MeshQuery& head, c
   pool.first[G] = jobs.size();
   pool.curves.resize(jobs.size());
   pool.group.resize(jobs.size());
+  pool.rest.assign(jobs.size(), Vec3(0));
+  pool.draped.assign(jobs.size(), 0);
   for (size_t k = 0; k < jobs.size(); ++k) pool.group[k] = jobs[k].g;
+  std::vector<DrapeJob> drapes(jobs.size());
+  std::vector<BodyContact> body(jobs.size());
   tbb::parallel_for(size_t(0), jobs.size(), [&](size_t k) {
     const Job& j = jobs[k];
     const auto& a = groups[j.g];
@@ -260,9 +296,12 @@ CurvePool edge_curves(const scalp::Scalp& scalp, const accel::MeshQuery& head, c
       Vec3 dir = directions[j.g][size_t(j.r) * (a.cols + 1) + j.c];
       if (dir.x * dir.x + dir.z * dir.z < 0.05f * 0.05f)
         dir = glm::normalize(Vec3(0, dir.y, 0) + 0.05f * horizontal(azimuth[j.g]));
-      pool.curves[k] = edge_curve(head, e, params.clearance, scalp.positions[v], dir, length);
+      pool.curves[k] =
+          edge_curve(head, e, params.clearance, scalp.positions[v], dir, length, &body[k]);
+      drapes[k] = {k, scalp.positions[v], dir, length, 0, true};
     }
   });
+  drape_where_resting(head, e, params.clearance, plan, body, drapes, pool);
   return pool;
 }
 

@@ -133,11 +133,13 @@ std::vector<BezierChain> Trim::apply(const std::vector<BezierChain>& src,
   for (const Cut& cut : params.cuts) f.push_back(cut_function(cut, ellipse));
   std::vector<uint8_t> cut_at(reached ? P.size() * params.cuts.size() : 0, 0);
   tbb::parallel_for(size_t(0), P.size(), [&](size_t idx) {
+    bool was_cut = false;
     for (size_t k = 0; k < params.cuts.size(); ++k) {
       if (!plan.in_cut[k][curve_group[idx]]) continue;
       float t = cut_parameter(params.cuts[k], f[k], P[idx]);
       if (t > 0 && t < 1) {
         P[idx] = cut_chain(P[idx], t);
+        was_cut = true;
         if (reached) cut_at[idx * params.cuts.size() + k] = 1;
       }
     }
@@ -148,7 +150,11 @@ std::vector<BezierChain> Trim::apply(const std::vector<BezierChain>& src,
     Vec3 tip = c.points.back();
     Vec3 outward = tip - Vec3(ellipse.axis.x, tip.y, ellipse.axis.z);
     outward = glm::length(outward) > 1e-6f ? glm::normalize(outward) : Vec3(0, 0, 1);
-    append_curl(c, tc.length, -outward * (tc.amount * tc.length));
+    Vec3 bend = -outward * (tc.amount * tc.length);
+    // A tip that rests on the body (a draped curve, uncut) does not curl into it.
+    if (!was_cut && idx < rest.size())
+      bend -= std::min(0.0f, glm::dot(bend, rest[idx])) * rest[idx];
+    append_curl(c, tc.length, bend);
   });
   if (reached)
     for (size_t idx = 0; idx < P.size(); ++idx)

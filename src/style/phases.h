@@ -109,15 +109,68 @@ float deficit_growth(float clearance);
 /// Float slack on deficit bounds: a sample is skipped only below -kBoundSlack.
 constexpr float kBoundSlack = 1e-5f;
 
+/// Below this height a fall meets the body, not the head: lower below the
+/// ellipse's centre than the head reaches above it (under the chin).
+inline float body_height(const Ellipse& e) {
+  return e.yc - e.b;
+}
+
+/// A fall meets the body where, below body_height, it needs a push along a
+/// normal whose y exceeds this: a surface facing up (a shoulder, the upper back
+/// or chest), on which a draped fall slides; steeper ones only push it out.
+constexpr float kBodyFacingUp = 0.3f;
+
+/// A fall rests on the body, and is draped, where more than kDrapeLength
+/// (4 cm) of it, up to its tip, needs a push off a surface facing up, or one
+/// such sample lacks more than clearance + kDrapeDepth (12 mm beyond it); a
+/// fall whose end only touches the body keeps the model's whole-curve push.
+/// The short style's nape hair on the scan touches the upper back over at most
+/// 2.5 cm, 1.1 cm deep (so the default scene is as before); the long style's
+/// falls meet it over 3 to 120 cm.
+constexpr float kDrapeDepth = 0.12f;
+constexpr float kDrapeLength = 0.4f;
+
+/// What keep_edge_clearance found under the head (see kBodyFacingUp).
+struct BodyContact {
+  bool touches = false;  ///< a fall sample below body_height needed a push
+  bool rests = false;    ///< the fall rests on the body (see kDrapeLength)
+};
+
 /// Pushes the curve's non-root control points out along the head normal until
 /// none of 32 samples is closer than the (ramped) clearance, at most 16 times.
-void keep_edge_clearance(const accel::MeshQuery& head, float clearance, BezierChain& c);
+/// With `body` (for a curve with a fall), fall samples (t > 1/2) below `below`
+/// are left to the drape (they do not push), and `body` says whether any had a
+/// deficit and whether the fall rests on the body. Where none had one, the
+/// result is the same as without `body`.
+void keep_edge_clearance(const accel::MeshQuery& head, float clearance, BezierChain& c,
+                         BodyContact* body = nullptr, float below = 0);
+
+/// The model curve (see model_curve) and the length of its fall (0 if the hair
+/// ends on the arc, which is then cut into `arc_pieces` de Casteljau pieces).
+struct ModelCurve {
+  BezierChain chain;
+  float fall = 0;
+};
+ModelCurve model_curve_parts(const Ellipse& e, const Vec3& dir, float length, float clearance,
+                             float min_theta, int arc_pieces);
+
+/// The model curve conformed to the head in XZ and placed at P, not yet pushed.
+struct PlacedCurve {
+  BezierChain chain;
+  float fall = 0;
+  Vec3 lateral{0};  ///< the horizontal unit vector of the direction's azimuth
+};
+PlacedCurve place_model_curve(const accel::MeshQuery& head, const Ellipse& e, float clearance,
+                              const Vec3& P, const Vec3& dir, float length, int arc_pieces);
 
 /// The edge curve of a hair falling in direction `dir` from scalp vertex P
 /// (METHOD §3): the model curve, conformed to the head in XZ, placed at P, and
-/// pushed out wherever one of 32 samples comes closer than the clearance.
+/// pushed out wherever one of 32 samples comes closer than the clearance. With
+/// `body`, fall samples under the head do not push (see keep_edge_clearance):
+/// where `body->touches` the curve is for draping (drape_fall), or to be made
+/// again without `body`.
 BezierChain edge_curve(const accel::MeshQuery& head, const Ellipse& e, float clearance,
-                       const Vec3& P, const Vec3& dir, float length);
+                       const Vec3& P, const Vec3& dir, float length, BodyContact* body = nullptr);
 
 /// The hair of a sideburn: down along the skin from P (normal N), `length` long, at `clearance`.
 BezierChain sideburn_curve(const accel::MeshQuery& head, const Vec3& P, const Vec3& N, float length,
@@ -129,17 +182,58 @@ struct CurvePool {
   std::vector<BezierChain> curves;
   std::vector<size_t> group;  ///< per curve: its group
   std::vector<size_t> first;  ///< per group: the curve at array vertex (0,0); G + 1 entries
+  /// Per curve: the body's normal where a draped curve's tip rests on it, else 0.
+  std::vector<Vec3> rest;
+  std::vector<uint8_t> draped;  ///< per curve: 1 if draped over the body
   /// The curve at array vertex (r, c) of group g.
   size_t at(size_t g, const scalp::GroupArray& a, int r, int c) const {
     return first[g] + size_t(r) * (a.cols + 1) + c;
   }
 };
 
-/// Every group's edge curves at its array vertices (in parallel; each is independent).
+/// Every group's edge curves at its array vertices (in parallel; each is
+/// independent), the curves of a group with one meeting the body all draped.
 CurvePool edge_curves(const scalp::Scalp& scalp, const accel::MeshQuery& head, const Ellipse& e,
                       const StyleParams& params, const GroupPlan& plan,
                       const std::vector<std::vector<Vec3>>& directions,
                       const std::vector<float>& azimuth, uint64_t seed);
+
+// --- draping over the body (drape.cpp): the edge-line model extended ----------
+
+/// The number of fall pieces a draped curve from P needs (from 2 to 8, about 3 cm each).
+int fall_pieces(const Ellipse& e, float clearance, const Vec3& P, const Vec3& dir, float length);
+
+/// A draped edge curve: the arc over the head (segment 0, pushed out as
+/// edge_curve does) and `pieces` cubics that follow the fall over the body at
+/// the clearance, C1 throughout; a curve ending on the arc gets 1 + pieces arc
+/// pieces instead. `rest` is the body normal where the tip lies on the body, or 0.
+struct DrapedCurve {
+  BezierChain curve;
+  Vec3 rest{0};
+};
+DrapedCurve draped_curve(const accel::MeshQuery& head, const Ellipse& e, float clearance,
+                         const Vec3& P, const Vec3& dir, float length, int pieces);
+
+/// One curve to drape: where it goes in the pool, and how.
+struct DrapeJob {
+  size_t curve;
+  Vec3 root, dir;
+  float length;
+  int pieces;   ///< the same for every curve of a group (its volumes blend them)
+  bool pushed;  ///< the pool holds its edge_curve made with a BodyContact
+};
+
+/// Replaces each job's curve (and rest normal) in the pool by its draped curve, in parallel.
+void drape(const accel::MeshQuery& head, const Ellipse& e, float clearance,
+           const std::vector<DrapeJob>& jobs, CurvePool& pool);
+
+/// After edge curves made with a BodyContact each (`body`, `jobs` per curve of
+/// the pool): drapes every group with a curve resting on the body, and then
+/// every group reaching under the head; the other curves that touched the body
+/// are made again with the model's whole-curve push, as without draping.
+void drape_where_resting(const accel::MeshQuery& head, const Ellipse& e, float clearance,
+                         const GroupPlan& plan, const std::vector<BodyContact>& body,
+                         std::vector<DrapeJob>& jobs, CurvePool& pool);
 
 // --- volumes (volumes.cpp) ---------------------------------------------------
 
@@ -197,12 +291,33 @@ struct Trim {
   const GroupPlan& plan;
   Ellipse ellipse;
   std::vector<size_t> curve_group;  ///< per curve of the pool: its group
+  /// Per curve (or empty): the body normal under a draped tip (CurvePool::rest);
+  /// an uncut curve's tip curl does not bend into the body there.
+  std::vector<Vec3> rest = {};
   /// Per volume: 1 if its group is cut or curled.
   std::vector<uint8_t> changed_volumes(const Styled& out) const;
   /// The cut and curled copy of `pool`; reached[k] counts the curves cut k reaches.
   std::vector<BezierChain> apply(const std::vector<BezierChain>& pool,
                                  std::vector<size_t>* reached) const;
 };
+
+// --- draped volumes' clearance (drape.cpp) -------------------------------------
+
+/// Per volume: 1 if its corner curves are draped.
+std::vector<uint8_t> draped_volumes(const VolumeCorners& corners, const CurvePool& pool);
+
+/// The interior check of draped volumes: each segment of a volume's chains is
+/// sampled on the 5x5 (u,v) grid (at least 4 samples a segment, at most 6 mm
+/// apart on the group's longest), and where a sample comes closer than 1.1
+/// times its clearance: under the head, both knots of that segment (with their
+/// handles) move out on all four corners, along the body normal; beside and
+/// over the head, the whole curves move, as in the model's pass (horizontally
+/// outward beside the head under its widest point, past an ear). Curled (uncut)
+/// groups are checked with their tip curls, which hang from the tip. Up to 8
+/// passes; later ones check only volumes with a moved curve. The whole-curve
+/// pass alone would lift a hair lying on a shoulder, arc and all, off the scalp.
+void keep_draped_clearance(const ClearanceCheck& check, const Trim& trim,
+                           const std::vector<uint8_t>& draped, std::vector<BezierChain>& pool);
 
 /// Cuts and curls (METHOD §4) with the interior check redone on the result:
 /// pushes the uncut curves in `pool` until the trimmed volumes keep their

@@ -62,13 +62,20 @@ Styled build(const scalp::Scalp& scalp, const accel::MeshQuery& head, const Styl
       assemble_volumes(scalp, head, e, params, plan, out.directions, azimuth, pool, out);
   clock.lap("volumes");
 
-  // The interior of every volume keeps half the clearance.
+  // The interior of every volume keeps half the clearance: draped volumes by
+  // the drape's pass (local pushes under the head, with their tip curls), the
+  // others by whole-curve pushes.
   const ClearanceCheck check{head, corners_of, interior_clearance(params, plan, out)};
-  keep_interior_clearance(check, pool.curves, std::vector<uint8_t>(corners_of.size(), 1));
+  const Trim trim{params, plan, e, pool.group, pool.rest};
+  const std::vector<uint8_t> draped = draped_volumes(corners_of, pool);
+  if (std::find(draped.begin(), draped.end(), 1) != draped.end())
+    keep_draped_clearance(check, trim, draped, pool.curves);
+  std::vector<uint8_t> plain(corners_of.size());
+  for (size_t q = 0; q < plain.size(); ++q) plain[q] = !draped[q];
+  keep_interior_clearance(check, pool.curves, plain);
   clock.lap("clearance");
 
   // Cuts and tip curls, with the trimmed volumes checked again.
-  const Trim trim{params, plan, e, pool.group};
   std::vector<uint8_t> changed = trim.changed_volumes(out);
   std::vector<BezierChain> trimmed;
   if (std::find(changed.begin(), changed.end(), 1) != changed.end())

@@ -1,4 +1,5 @@
 // Curly volumes (METHOD §1): one per hair quad, over the group's shared edge curves.
+#include <algorithm>
 #include <cmath>
 
 #include "style/phases.h"
@@ -52,11 +53,31 @@ VolumeCorners assemble_volumes(const scalp::Scalp& scalp, const accel::MeshQuery
           Vec3 dir(0);
           for (int i = 0; i < 4; ++i) dir += scalp.normals[verts[i]];
           dir = glm::normalize(dir);
+          bool rests = false;
+          std::array<BodyContact, 4> body;
+          std::vector<DrapeJob> drapes;
           for (int i = 0; i < 4; ++i) {
-            pool.curves.push_back(edge_curve(head, e, params.clearance, scalp.positions[verts[i]],
-                                             dir, plan.style[g].length));
+            const Vec3& P = scalp.positions[verts[i]];
+            const float length = plan.style[g].length;
+            pool.curves.push_back(edge_curve(head, e, params.clearance, P, dir, length, &body[i]));
             pool.group.push_back(g);
+            pool.rest.push_back(Vec3(0));
+            pool.draped.push_back(0);
             idx[i] = pool.curves.size() - 1;
+            rests |= body[i].rests;
+            drapes.push_back({idx[i], P, dir, length, 0, true});
+          }
+          if (rests) {  // the four are draped together, with one number of pieces
+            int pieces = 0;
+            for (const DrapeJob& d : drapes)
+              pieces = std::max(pieces, fall_pieces(e, params.clearance, d.root, d.dir, d.length));
+            for (DrapeJob& d : drapes) d.pieces = pieces;
+            drape(head, e, params.clearance, drapes, pool);
+          } else {
+            for (int i = 0; i < 4; ++i)
+              if (body[i].touches)
+                pool.curves[idx[i]] =
+                    edge_curve(head, e, params.clearance, drapes[i].root, dir, drapes[i].length);
           }
           ++out.own_curve_quads;
         }

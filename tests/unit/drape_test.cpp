@@ -173,3 +173,49 @@ TEST(Drape, SameHairOnAnyThreadCount) {
   }
   EXPECT_EQ(one, two);
 }
+
+// One draped curve on its own (as a quad with curves of its own gets it): from
+// the scalp at the side of the head, combed down, 25 cm long, it rests on the
+// shoulder. It has the arc and `pieces` fall cubics, starts at its root, is C1,
+// keeps the clearance (0.9 of it, 64 samples a segment past the root ramp),
+// keeps the model's length within 5%, and reaches below the shoulders' top.
+TEST(Drape, ADrapedCurveRestsOnTheShoulderC1AndOutside) {
+  Modeled& s = scanned();
+  const scene::Model& m = s.m;
+  accel::MeshQuery body(s.device, m.head);
+  const float clearance = s.sc.style.clearance;
+  const style::Ellipse e = style::fit_ellipse(body, m.scalp.center);
+  // The scalp vertex nearest (0.45, 0.45, -0.2): above and behind the left ear.
+  size_t v = 0;
+  for (size_t i = 0; i < m.scalp.positions.size(); ++i)
+    if (glm::length(m.scalp.positions[i] - Vec3(0.45f, 0.45f, -0.2f)) <
+        glm::length(m.scalp.positions[v] - Vec3(0.45f, 0.45f, -0.2f)))
+      v = i;
+  const Vec3 P = m.scalp.positions[v], dir = m.scalp.normals[v];
+  const float length = 2.5f;
+  style::BodyContact contact;
+  const BezierChain model = style::edge_curve(body, e, clearance, P, dir, length, &contact);
+  ASSERT_TRUE(contact.rests) << "the test curve must rest on the shoulder";
+  const int pieces = style::fall_pieces(e, clearance, P, dir, length);
+  const style::DrapedCurve d = style::draped_curve(body, e, clearance, P, dir, length, pieces);
+  const BezierChain& c = d.curve;
+  ASSERT_EQ(c.segments(), 1 + pieces);
+  EXPECT_EQ(c.points[0], P);
+  for (int k = 1; k < c.segments(); ++k) {
+    const Vec3 in = c.points[size_t(3 * k)] - c.points[size_t(3 * k - 1)];
+    const Vec3 out = c.points[size_t(3 * k + 1)] - c.points[size_t(3 * k)];
+    EXPECT_LT(glm::length(in - out), 1e-5f * glm::length(in)) << "knot " << k;
+  }
+  float closest = INFINITY;
+  const int n = 64 * c.segments();
+  for (int k = 0; k <= n; ++k) {
+    const Vec3 x = c.eval(float(k) / float(n));
+    if (glm::length(x - P) > style::kRootRamp) closest = std::min(closest, body.signed_distance(x));
+  }
+  std::printf("%d segments, closest %.4f, length %.3f (model %.3f), tip at y %.3f\n",
+              c.segments(), closest, c.length(), model.length(), c.points.back().y);
+  EXPECT_GE(closest, 0.9f * clearance);
+  EXPECT_NEAR(c.length(), model.length(), 0.05f * model.length());
+  EXPECT_LT(c.points.back().y, shoulder_height(m.head));
+  EXPECT_NE(d.rest, Vec3(0)) << "its tip lies on the body";
+}

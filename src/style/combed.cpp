@@ -163,8 +163,14 @@ float deficit_growth(float clearance) {
   return 1.0f + 1.5f * clearance / kRootRamp;
 }
 
-void keep_edge_clearance(const accel::MeshQuery& head, float clearance, BezierChain& c,
-                         BodyContact* body, float below) {
+namespace {
+
+/// keep_edge_clearance's loop. With `body`, fall samples under the head with a
+/// deficit are noted in it; with `skip` they do not push (and are not measured
+/// again), otherwise they push as any other, and the loop gives up (returning
+/// false) after a round in which the fall was found to rest on the body.
+bool push_out(const accel::MeshQuery& head, float clearance, BezierChain& c, BodyContact* body,
+              float below, bool skip) {
   // Push every non-root control point out along the head normal at the sample
   // with the largest deficit, until no sample has one. Only a sample that can
   // have a deficit is measured (the result is the same as measuring all):
@@ -197,23 +203,41 @@ void keep_edge_clearance(const accel::MeshQuery& head, float clearance, BezierCh
       const float sd = probe_distance(head, x, req + kEdgeProbeReach, lower, &n).sd;
       const float deficit = req - sd;
       bound[k] = deficit, last = x, last_sd = sd;
-      if (body && deficit > 0 && t > 0.5f && x.y < below) {
-        // Under the head (shoulders, back, chest): left to the drape, never measured again.
+      if (body && deficit > 0 && t > 0.5f && x.y < below) {  // shoulders, back, chest
         body->touches = true;
         if (n.y > kBodyFacingUp)
           body->rests |=
               deficit > clearance + kDrapeDepth || glm::length(c.points.back() - x) > kDrapeLength;
-        bound[k] = -INFINITY;
-        continue;
+        if (skip) {  // left to the drape, never measured again
+          bound[k] = -INFINITY;
+          continue;
+        }
       }
       if (deficit > worst) worst = deficit, push = n;
     }
+    if (body && !skip && body->rests) return false;
     if (worst <= 0) break;
     const Vec3 step = push * (1.2f * worst + 1e-5f);
     for (size_t i = 1; i < c.points.size(); ++i) c.points[i] += step;
     const float moved = glm::length(step);
     for (float& b : bound) b += growth * moved;
   }
+  return true;
+}
+
+}  // namespace
+
+void keep_edge_clearance(const accel::MeshQuery& head, float clearance, BezierChain& c,
+                         BodyContact* body, float below, bool for_drape) {
+  // As the model pushes; a fall found resting on the body is pushed again from
+  // the start with its samples under the head left out, for the drape.
+  const BezierChain start = body ? c : BezierChain{};
+  if (!(body && for_drape) && push_out(head, clearance, c, body, below, false)) return;
+  c = start;
+  *body = {};
+  push_out(head, clearance, c, body, below, true);
+  body->skipped = true;
+  body->rests |= !for_drape;
 }
 
 PlacedCurve place_model_curve(const accel::MeshQuery& head, const Ellipse& e, float clearance,
@@ -298,7 +322,7 @@ CurvePool edge_curves(const scalp::Scalp& scalp, const accel::MeshQuery& head, c
         dir = glm::normalize(Vec3(0, dir.y, 0) + 0.05f * horizontal(azimuth[j.g]));
       pool.curves[k] =
           edge_curve(head, e, params.clearance, scalp.positions[v], dir, length, &body[k]);
-      drapes[k] = {k, scalp.positions[v], dir, length, 0, true};
+      drapes[k] = {k, scalp.positions[v], dir, length, 0, body[k].skipped || !body[k].touches};
     }
   });
   drape_where_resting(head, e, params.clearance, plan, body, drapes, pool);

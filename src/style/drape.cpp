@@ -283,7 +283,7 @@ DrapedCurve draped_curve(const accel::MeshQuery& head, const Ellipse& e, float c
   }
   PlacedCurve m = place_model_curve(head, e, clearance, P, dir, length, 2);
   BodyContact body;
-  keep_edge_clearance(head, clearance, m.chain, &body, body_height(e));
+  keep_edge_clearance(head, clearance, m.chain, &body, body_height(e), true);
   return drape_fall(head, e, clearance, m.chain, m.lateral, pieces);
 }
 
@@ -291,7 +291,7 @@ void drape(const accel::MeshQuery& head, const Ellipse& e, float clearance,
            const std::vector<DrapeJob>& jobs, CurvePool& pool) {
   tbb::parallel_for(size_t(0), jobs.size(), [&](size_t k) {
     const DrapeJob& j = jobs[k];
-    // A curve made by edge_curve with a BodyContact is drape_fall's input as it is.
+    // A curve pushed without its samples on the body is drape_fall's input as it is.
     const bool ready = j.pushed && model_fall(e, clearance, j.root, j.dir, j.length) > 0;
     DrapedCurve d = ready ? drape_fall(head, e, clearance, pool.curves[j.curve],
                                        horizontal(std::atan2(j.dir.x, j.dir.z)), j.pieces)
@@ -312,17 +312,13 @@ void drape_where_resting(const accel::MeshQuery& head, const Ellipse& e, float c
   // a scan's ear or graze a shoulder, the drape's local checks cannot.
   bool in_play = false;
   for (const BodyContact& b : body) in_play |= b.rests;
-  std::vector<DrapeJob> todo, redo;
-  for (size_t g = 0; g + 1 < pool.first.size(); ++g) {
+  std::vector<DrapeJob> todo;
+  for (size_t g = 0; g + 1 < pool.first.size() && in_play; ++g) {
     if (plan.sideburn_of[g] >= 0) continue;
     bool drapes = false;
-    for (size_t k = pool.first[g]; k < pool.first[g + 1] && in_play; ++k)
+    for (size_t k = pool.first[g]; k < pool.first[g + 1]; ++k)
       drapes |= body[k].rests || pool.curves[k].points.back().y < body_height(e);
-    if (!drapes) {  // the model's push after all, for a curve that touched the body
-      for (size_t k = pool.first[g]; k < pool.first[g + 1]; ++k)
-        if (body[k].touches) redo.push_back(jobs[k]);
-      continue;
-    }
+    if (!drapes) continue;
     int pieces = 0;
     for (size_t k = pool.first[g]; k < pool.first[g + 1]; ++k)
       pieces =
@@ -332,10 +328,6 @@ void drape_where_resting(const accel::MeshQuery& head, const Ellipse& e, float c
       todo.push_back(jobs[k]);
     }
   }
-  tbb::parallel_for(size_t(0), redo.size(), [&](size_t k) {
-    const DrapeJob& j = redo[k];
-    pool.curves[j.curve] = edge_curve(head, e, clearance, j.root, j.dir, j.length);
-  });
   if (!todo.empty()) drape(head, e, clearance, todo, pool);
 }
 

@@ -134,16 +134,18 @@ constexpr float kDrapeLength = 0.4f;
 struct BodyContact {
   bool touches = false;  ///< a fall sample below body_height needed a push
   bool rests = false;    ///< the fall rests on the body (see kDrapeLength)
+  bool skipped = false;  ///< ... and the curve was pushed without those samples
 };
 
 /// Pushes the curve's non-root control points out along the head normal until
 /// none of 32 samples is closer than the (ramped) clearance, at most 16 times.
-/// With `body` (for a curve with a fall), fall samples (t > 1/2) below `below`
-/// are left to the drape (they do not push), and `body` says whether any had a
-/// deficit and whether the fall rests on the body. Where none had one, the
-/// result is the same as without `body`.
+/// With `body` (for a curve with a fall), notes whether fall samples (t > 1/2)
+/// below `below` needed a push and whether the fall rests on the body; a fall
+/// that rests is pushed again from the start with those samples left out (for
+/// drape_fall; `body->skipped`), or with `for_drape` at once. A curve whose
+/// fall does not rest comes out as without `body`.
 void keep_edge_clearance(const accel::MeshQuery& head, float clearance, BezierChain& c,
-                         BodyContact* body = nullptr, float below = 0);
+                         BodyContact* body = nullptr, float below = 0, bool for_drape = false);
 
 /// The model curve (see model_curve) and the length of its fall (0 if the hair
 /// ends on the arc, which is then cut into `arc_pieces` de Casteljau pieces).
@@ -166,9 +168,8 @@ PlacedCurve place_model_curve(const accel::MeshQuery& head, const Ellipse& e, fl
 /// The edge curve of a hair falling in direction `dir` from scalp vertex P
 /// (METHOD §3): the model curve, conformed to the head in XZ, placed at P, and
 /// pushed out wherever one of 32 samples comes closer than the clearance. With
-/// `body`, fall samples under the head do not push (see keep_edge_clearance):
-/// where `body->touches` the curve is for draping (drape_fall), or to be made
-/// again without `body`.
+/// `body`, notes the body under the head (see keep_edge_clearance); where
+/// `body->skipped` the curve is for draping (drape_fall).
 BezierChain edge_curve(const accel::MeshQuery& head, const Ellipse& e, float clearance,
                        const Vec3& P, const Vec3& dir, float length, BodyContact* body = nullptr);
 
@@ -220,7 +221,7 @@ struct DrapeJob {
   Vec3 root, dir;
   float length;
   int pieces;   ///< the same for every curve of a group (its volumes blend them)
-  bool pushed;  ///< the pool holds its edge_curve made with a BodyContact
+  bool pushed;  ///< the pool holds it as drape_fall takes it (skipped, or no body touched)
 };
 
 /// Replaces each job's curve (and rest normal) in the pool by its draped curve, in parallel.
@@ -229,8 +230,8 @@ void drape(const accel::MeshQuery& head, const Ellipse& e, float clearance,
 
 /// After edge curves made with a BodyContact each (`body`, `jobs` per curve of
 /// the pool): drapes every group with a curve resting on the body, and then
-/// every group reaching under the head; the other curves that touched the body
-/// are made again with the model's whole-curve push, as without draping.
+/// every group reaching under the head; the other curves stay as the model made
+/// them.
 void drape_where_resting(const accel::MeshQuery& head, const Ellipse& e, float clearance,
                          const GroupPlan& plan, const std::vector<BodyContact>& body,
                          std::vector<DrapeJob>& jobs, CurvePool& pool);

@@ -65,7 +65,7 @@ VolumeCorners assemble_volumes(const scalp::Scalp& scalp, const accel::MeshQuery
             pool.draped.push_back(0);
             idx[i] = pool.curves.size() - 1;
             rests |= body[i].rests;
-            drapes.push_back({idx[i], P, dir, length, 0, true});
+            drapes.push_back({idx[i], P, dir, length, 0, body[i].skipped || !body[i].touches});
           }
           if (rests) {  // the four are draped together, with one number of pieces
             int pieces = 0;
@@ -73,11 +73,6 @@ VolumeCorners assemble_volumes(const scalp::Scalp& scalp, const accel::MeshQuery
               pieces = std::max(pieces, fall_pieces(e, params.clearance, d.root, d.dir, d.length));
             for (DrapeJob& d : drapes) d.pieces = pieces;
             drape(head, e, params.clearance, drapes, pool);
-          } else {
-            for (int i = 0; i < 4; ++i)
-              if (body[i].touches)
-                pool.curves[idx[i]] =
-                    edge_curve(head, e, params.clearance, drapes[i].root, dir, drapes[i].length);
           }
           ++out.own_curve_quads;
         }

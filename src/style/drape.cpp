@@ -1,20 +1,23 @@
 // Draping over the body: an extension of METHOD §3's two-segment edge-line
 // model for hair long enough to reach the shoulders, back or chest of a mesh
-// that has them (a bust scan). Where the vertical fall would come down onto a
+// that has them (a bust scan). Where the model's vertical fall would rest on a
 // surface facing up, the fall instead slides over the body at the clearance,
-// like a heavy, slightly stiff strand: it falls along gravity, bending toward
-// the vertical with a limited radius; where it meets the body it follows the
-// surface downhill (gravity projected on the tangent plane, biased outward
-// along the curve's azimuth, so that it does not stall on a level shoulder);
-// where the surface falls away it leaves it. The path is fitted by K cubics,
-// C1 with the arc over the head and with each other, then pushed out locally
-// (a knot with its two handles, which keeps C1) where a sample is closer than
-// the clearance. Every curve of a group takes the same K, since a volume blends
-// its corner curves control point by control point. See docs/STYLING.md.
+// like a heavy, slightly stiff strand: it follows the model's fall until the
+// body is in the way, then the surface downhill (gravity projected on the
+// tangent plane, biased outward along the curve's azimuth, so that it does not
+// stall on a level shoulder); where the surface falls away it leaves it,
+// bending back to the model's direction with a limited radius. The path is
+// fitted by K cubics, C1 with the arc over the head and with each other, then
+// pushed out locally (a knot with its two handles, which keeps C1) where a
+// sample is closer than the clearance; draped volumes get an interior pass of
+// their own. Every curve of a group takes the same K, since a volume blends its
+// corner curves control point by control point. See docs/STYLING.md.
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <vector>
 
 #include "style/phases.h"
 
@@ -23,7 +26,7 @@ namespace tressel::style {
 namespace {
 
 constexpr float kStep = 0.04f;         ///< march step along the path (4 mm)
-constexpr float kBendRadius = 0.25f;   ///< tightest bend back toward the vertical (2.5 cm)
+constexpr float kBendRadius = 0.25f;   ///< tightest bend back to the model's fall (2.5 cm)
 constexpr float kPathMargin = 1.25f;   ///< the path keeps this times the clearance
 constexpr float kLateral = 0.25f;      ///< outward bias of the slide on a level surface
 constexpr float kMarchReach = 0.25f;   ///< the march's probes are exact this far beyond it

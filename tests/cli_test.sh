@@ -200,6 +200,15 @@ for sig in INT TERM; do
 done
 # While writing: a large export, interrupted after its temporary file appears.
 echo '{ "hair": { "count": 200000 } }' >"$work/big.json"
+# The image module is loaded only when an image is: without it, commands that
+# write none still work, and a render fails with where it looked, writing nothing.
+mkdir -p "$work/noplugin"
+TRESSEL_IMAGE_PLUGIN="$work/noplugin/none.so" "$tressel" info "$work/small.json" >/dev/null 2>"$work/err"
+check "info needs no image module" $?
+TRESSEL_IMAGE_PLUGIN="$work/noplugin/none.so" "$tressel" render "$work/small.json" -q -o "$work/noplugin/p.exr" 2>"$work/err"; rc=$?
+[ $rc -ne 0 ] && grep -q "cannot load Tressel's OpenImageIO module libtressel_oiio.so (looked for $work/noplugin/none.so)" "$work/err" &&
+  [ -z "$(ls -A "$work/noplugin")" ]; check "render without the image module: a clear error, no file (rc $rc: $(head -c 300 "$work/err"))" $?
+
 mkdir -p "$work/sigexp"
 "$tressel" export "$work/big.json" --samples 64 -o "$work/sigexp/big.txt" >/dev/null 2>&1 &
 pid=$!

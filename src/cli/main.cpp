@@ -271,6 +271,7 @@ void apply_render_options(scene::Scene& sc, const RenderOptions& o) {
 /// The render's outputs (the EXR and its preview), checked before any work.
 void check_render_outputs(const std::string& scene_path, const scene::Scene& sc) {
   check_output_path(sc.output.path);
+  image::check_available();  // before any work: a render's end needs it
   Files files;
   files.scene_inputs(scene_path, sc);
   files.outputs.push_back(sc.output.path);
@@ -645,6 +646,7 @@ struct DiffOptions {
 /// Without --fail-rmse or --fail-fraction, the limit is that no pixel differs
 /// by more than --threshold (0.02 by default) in any channel.
 int cmd_diff(const DiffOptions& o) {
+  image::check_available();
   if (!o.out.empty()) {
     check_output_path(o.out);
     Files files;
@@ -701,6 +703,7 @@ int cmd_scalp(const std::string& path, const std::string& obj_out, const std::st
   }
   if (!image_out.empty()) {
     check_output_path(image_out);
+    image::check_available();
     check_writable(image::preview_path(image_out));
     files.outputs.push_back(image_out);
     files.outputs.push_back(image::preview_path(image_out));

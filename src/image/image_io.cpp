@@ -30,9 +30,10 @@ std::string executable_dir() {
   return slash == std::string::npos ? "" : path.substr(0, slash);
 }
 
-const Plugin* load_plugin() {
-  // $TRESSEL_IMAGE_PLUGIN if set; else beside the executable, or one folder up (the
-  // tests and tools live in subfolders of the build tree); else the build tree's.
+/// Where the module may be: $TRESSEL_IMAGE_PLUGIN if set; else beside the
+/// executable, or one folder up (the tests and tools live in subfolders of the
+/// build tree); else the build tree's.
+std::vector<std::string> plugin_candidates() {
   std::vector<std::string> tried;
   if (const char* env = std::getenv("TRESSEL_IMAGE_PLUGIN"); env && *env) {
     tried.push_back(env);
@@ -42,6 +43,20 @@ const Plugin* load_plugin() {
       tried.push_back(dir + "/" + kPluginFile), tried.push_back(dir + "/../" + kPluginFile);
     tried.push_back(std::string(TRESSEL_PLUGIN_DIR) + "/" + kPluginFile);
   }
+  return tried;
+}
+
+[[noreturn]] void not_loaded(const std::vector<std::string>& tried, const std::string& errors) {
+  std::string list;
+  for (const std::string& t : tried) list += (list.empty() ? "" : ", ") + t;
+  throw ExternalError(std::string("cannot load Tressel's OpenImageIO module ") + kPluginFile +
+                      " (looked for " + list + ")" + errors +
+                      "; build it with the rest (cmake --build), or point TRESSEL_IMAGE_PLUGIN "
+                      "at it");
+}
+
+const Plugin* load_plugin() {
+  const std::vector<std::string> tried = plugin_candidates();
   std::string errors;
   for (const std::string& path : tried) {
     if (access(path.c_str(), F_OK) != 0) continue;
@@ -57,12 +72,7 @@ const Plugin* load_plugin() {
     errors += "; " + path + ": not Tressel's image module of this version";
     dlclose(handle);
   }
-  std::string list;
-  for (const std::string& t : tried) list += (list.empty() ? "" : ", ") + t;
-  throw ExternalError(std::string("cannot load Tressel's OpenImageIO module ") + kPluginFile +
-                      " (looked for " + list + ")" + errors +
-                      "; build it with the rest (cmake --build), or point TRESSEL_IMAGE_PLUGIN "
-                      "at it");
+  not_loaded(tried, errors);
 }
 
 const Plugin& plugin() {
@@ -105,6 +115,13 @@ void check_comparable(const Image& a, const Image& b, int channels) {
 }
 
 }  // namespace
+
+void check_available() {
+  const std::vector<std::string> tried = plugin_candidates();
+  for (const std::string& path : tried)
+    if (access(path.c_str(), R_OK) == 0) return;
+  not_loaded(tried, "");
+}
 
 std::string preview_path(const std::string& exr_path) {
   std::string p = exr_path;

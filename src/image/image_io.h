@@ -42,6 +42,11 @@ struct TileComparison {
 TileComparison compare_tiles(const Image& a, const Image& b, float blur_radius, int tile,
                              double threshold);
 
+/// Throws ExternalError (saying where it looked) unless Tressel's OpenImageIO
+/// module can be found; does not load it. Commands that will read or write
+/// images call it before their work, so that a missing module fails them early.
+void check_available();
+
 /// The preview path for an output path: "x.exr" -> "x.png".
 std::string preview_path(const std::string& exr_path);
 

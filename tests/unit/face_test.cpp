@@ -71,7 +71,7 @@ double face_coverage(const scene::Scene& sc) {
 }  // namespace
 
 // Measured: long_hair.json 0.0% (6.4% before the top-front lift), long_hair_scanned
-// 1.3% at full length, draped over the shoulders (0.06% shortened to end above
+// 0.75% at full length, draped over the shoulders (0.06% shortened to end above
 // them; 9.7% before the lift): hairs at the jaw, at the region's outer edges;
 // the short styles 0%.
 TEST(Face, LongStyleLeavesTheFaceBare) {

@@ -450,6 +450,45 @@ std::optional<Hit> RenderScene::intersect(const Vec3& o, const Vec3& d, float tn
   return closest_hit(scene_, o, d, tnear, tfar);
 }
 
+void RenderScene::intersect_packet(const Vec3& o, const Vec3* d, int count,
+                                   std::optional<Hit>* hit) const {
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+  alignas(64) RTCRayHit16 rh;
+  alignas(64) int valid[16];
+  for (int i = 0; i < 16; ++i) {
+    const bool on = i < count;
+    valid[i] = on ? -1 : 0;
+    const Vec3 di = on ? d[i] : Vec3(0, 0, 1);
+    rh.ray.org_x[i] = o.x, rh.ray.org_y[i] = o.y, rh.ray.org_z[i] = o.z;
+    rh.ray.dir_x[i] = di.x, rh.ray.dir_y[i] = di.y, rh.ray.dir_z[i] = di.z;
+    rh.ray.tnear[i] = 0.0f, rh.ray.tfar[i] = INFINITY;
+    rh.ray.time[i] = 0.0f;
+    rh.ray.mask[i] = 0xffffffffu;
+    rh.ray.id[i] = unsigned(i);
+    rh.ray.flags[i] = 0;
+    rh.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID;
+    rh.hit.instID[0][i] = RTC_INVALID_GEOMETRY_ID;
+    rh.hit.primID[i] = RTC_INVALID_GEOMETRY_ID;
+  }
+  rtcIntersect16(valid, static_cast<RTCScene>(scene_), &ctx, &rh);
+  for (int i = 0; i < count; ++i) {
+    if (rh.hit.geomID[i] == RTC_INVALID_GEOMETRY_ID) {
+      hit[i] = std::nullopt;
+      continue;
+    }
+    Hit h;
+    h.t = rh.ray.tfar[i];
+    h.geom = rh.hit.geomID[i];
+    h.prim = rh.hit.primID[i];
+    h.u = rh.hit.u[i];
+    h.v = rh.hit.v[i];
+    h.ng = Vec3(rh.hit.Ng_x[i], rh.hit.Ng_y[i], rh.hit.Ng_z[i]);
+    hit[i] = h;
+  }
+}
+
 float RenderScene::transmittance(const Vec3& o, const Vec3& d, float tnear, float tfar,
                                  uint32_t skip_hair) const {
   ShadowContext sc;

@@ -119,6 +119,9 @@ class RenderScene {
   RenderScene& operator=(const RenderScene&) = delete;
 
   std::optional<Hit> intersect(const Vec3& org, const Vec3& dir, float tnear, float tfar) const;
+  /// The closest hits of `count` rays (at most 16) from one origin over (0, inf), as one
+  /// coherent packet (a pixel's camera samples): hit[i] is intersect(org, dir[i], 0, inf).
+  void intersect_packet(const Vec3& org, const Vec3* dir, int count, std::optional<Hit>* hit) const;
   /// Fraction of light passing from org along dir over (tnear, tfar): 0 if the head
   /// blocks, else the product of (1 - opacity) over every distinct hair crossed,
   /// each counted once however many times Embree reports it. `skip_hair` (or

@@ -500,18 +500,26 @@ Image render(const RenderInput& in, RenderStats* stats, bool progress_enabled) {
       shader.parts = &parts;
     }
     std::vector<Vec2> samples(N);
+    std::vector<Vec3> dirs(N);
+    std::vector<std::optional<accel::Hit>> hits_of(N);
     uint64_t rays = 0;
     for (int py = y0; py < y1; ++py)
       for (int px = x0; px < x1; ++px) {
         sampler.generate(sc.seed, px, py, W, samples.data());
+        for (int k = 0; k < N; ++k) dirs[size_t(k)] = cam.direction(samples[k].x, samples[k].y);
+        // The pixel's camera rays share the eye and nearly their direction: Embree
+        // traverses them together, 16 at a time.
+        for (int k = 0; k < N; k += 16)
+          in.accel->intersect_packet(cam.eye, &dirs[size_t(k)], std::min(16, N - k),
+                                     &hits_of[size_t(k)]);
         Vec3 sum(0);
         int hits = 0, hair_hits = 0;
         float zmin = INFINITY;
         if (slots.any) layers.reset(sc.lights.size());
         for (int k = 0; k < N; ++k) {
-          Vec3 dir = cam.direction(samples[k].x, samples[k].y);
+          const Vec3 dir = dirs[size_t(k)];
           ++rays;
-          auto h = in.accel->intersect(cam.eye, dir, 0.0f, INFINITY);
+          const std::optional<accel::Hit>& h = hits_of[size_t(k)];
           if (!h) {
             sum += sc.render.background;
             if (slots.any) layers.add_miss(sc.render.background);
@@ -567,14 +575,21 @@ uint64_t trace_bare(const scene::Scene& sc, const accel::RenderScene& bare, doub
   for_each_tile(sc.render.region(), sc.render.threads, nullptr,
                 [&](int x0, int y0, int x1, int y1) {
                   std::vector<Vec2> samples(N);
+                  std::vector<Vec3> dirs(N);
+                  std::vector<std::optional<accel::Hit>> hits(N);
                   uint64_t rays = 0;
                   for (int py = y0; py < y1; ++py)
                     for (int px = x0; px < x1; ++px) {
                       sampler.generate(sc.seed, px, py, W, samples.data());
+                      for (int k = 0; k < N; ++k)
+                        dirs[size_t(k)] = cam.direction(samples[k].x, samples[k].y);
+                      for (int k = 0; k < N; k += 16)  // as the renderer does
+                        bare.intersect_packet(cam.eye, &dirs[size_t(k)], std::min(16, N - k),
+                                              &hits[size_t(k)]);
                       for (int k = 0; k < N; ++k) {
-                        Vec3 dir = cam.direction(samples[k].x, samples[k].y);
+                        const Vec3 dir = dirs[size_t(k)];
                         ++rays;
-                        auto h = bare.intersect(cam.eye, dir, 0.0f, INFINITY);
+                        const std::optional<accel::Hit>& h = hits[size_t(k)];
                         if (!h) continue;
                         Vec3 x = cam.eye + h->t * dir;
                         ++rays;

@@ -93,8 +93,9 @@ std::vector<std::string> render_channels(const scene::Scene& scene);
 Image render(const RenderInput& in, RenderStats* stats, bool progress);
 
 /// The bench's baseline: the same camera samples traced with bare Embree (a
-/// primary ray, and at each hit one occlusion ray toward the first light), no
-/// shading. Returns rays traced; `seconds` receives the wall time.
+/// primary ray, in the renderer's packets of a pixel's samples, and at each hit one
+/// occlusion ray toward the first light), no shading. Returns rays traced; `seconds` receives the
+/// wall time.
 uint64_t trace_bare(const scene::Scene& scene, const accel::RenderScene& bare, double* seconds);
 
 }  // namespace tressel::render

@@ -715,18 +715,24 @@ Image TexelIntegrator::render(RenderStats* stats, bool progress_enabled) const {
   detail::for_each_tile(region, threads, &progress, cancel, [&](int x0, int y0, int x1, int y1) {
     Scratch scratch;
     std::vector<Vec2> samples(N);
+    std::vector<Vec3> dirs(N);
+    std::vector<std::optional<accel::Hit>> heads(N);
     uint64_t rays = 0, shadows = 0;
     for (int py = y0; py < y1; ++py)
       for (int px = x0; px < x1; ++px) {
         sampler.generate(sc.seed, px, py, W, samples.data());
+        for (int k = 0; k < N; ++k) dirs[size_t(k)] = cam.direction(samples[k].x, samples[k].y);
+        for (int k = 0; k < N; k += 16)
+          in_.head_scene->intersect_packet(cam.eye, &dirs[size_t(k)], std::min(16, N - k),
+                                           &heads[size_t(k)]);
         scratch.new_pixel();
         const Vec3 centre = cam.direction(px + 0.5f, py + 0.5f);
         Vec3 sum(0);
         float alpha = 0, coverage = 0, zmin = INFINITY;
         for (int k = 0; k < N; ++k) {
-          Vec3 dir = cam.direction(samples[k].x, samples[k].y);
+          const Vec3 dir = dirs[size_t(k)];
           ++rays;
-          auto h = in_.head_scene->intersect(cam.eye, dir, 0.0f, INFINITY);
+          const std::optional<accel::Hit>& h = heads[size_t(k)];
           const float tfar = h ? h->t : INFINITY;
           Radiance rad = in_.camera_scene ? march_sample(cam.eye, centre, dir, tfar, pixel_angle,
                                                          sc.render.texel.steps, scratch)

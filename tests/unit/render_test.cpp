@@ -141,6 +141,46 @@ TEST(Transmittance, HeadBlocksAndDenseHairCutsOff) {
   EXPECT_EQ(head_only.transmittance(Vec3(0), Vec3(0, 0, 1), 0.0f, INFINITY, UINT32_MAX), 1.0f);
 }
 
+TEST(Packets, SixteenCameraRaysHitWhatEachRayHitsAlone) {
+  // A pixel's camera samples go to Embree as one packet (RenderScene::intersect_packet):
+  // every lane, in a full packet and in a partial one, hits what the single ray hits.
+  scene::Scene sc = scene::default_scene();
+  sc.hair.count = 4000;
+  accel::Device device(1);
+  scene::Model m = scene::build_model(sc, device);
+  accel::CurveSet cs = render::make_curve_set(m.strands, 0.5f, sc.render.curve_splits);
+  accel::RenderScene rs(device, &m.head, &cs, {});
+  const Vec3 eye = sc.camera.position;
+  Rng rng(7);
+  int hair = 0, head = 0, miss = 0;
+  for (int count : {16, 16, 16, 16, 16, 16, 16, 16, 5, 1}) {
+    // A pixel's worth of spread (2 mm at the head) about a random point of the head's
+    // upper half, where the hair is.
+    const Vec3 at(2.4f * (rng.uniform() - 0.5f), 1.6f * rng.uniform() - 0.2f, 0.0f);
+    Vec3 dirs[16];
+    for (int i = 0; i < count; ++i)
+      dirs[i] = glm::normalize(at + 0.002f * Vec3(rng.uniform(), rng.uniform(), 0) - eye);
+    std::optional<accel::Hit> hits[16];
+    rs.intersect_packet(eye, dirs, count, hits);
+    for (int i = 0; i < count; ++i) {
+      const std::optional<accel::Hit> one = rs.intersect(eye, dirs[i], 0.0f, INFINITY);
+      ASSERT_EQ(one.has_value(), hits[i].has_value()) << "lane " << i;
+      if (!one) {
+        ++miss;
+        continue;
+      }
+      (one->geom == 1 ? hair : head) += 1;
+      EXPECT_EQ(one->geom, hits[i]->geom);
+      EXPECT_EQ(one->prim, hits[i]->prim);
+      EXPECT_NEAR(one->t, hits[i]->t, 1e-5f * one->t);
+    }
+  }
+  // Not all of one kind: the test saw hair, skin and background (23, 25 and 86 lanes).
+  EXPECT_GT(hair, 10);
+  EXPECT_GT(head, 10);
+  EXPECT_GT(miss, 10);
+}
+
 TEST(Render, IdenticalPixelsOnAnyThreadCount) {
   scene::Scene sc = scene::default_scene();
   sc.hair.count = 12000;

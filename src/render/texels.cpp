@@ -438,8 +438,10 @@ void TexelIntegrator::build_cache(bool progress_enabled) {
 void TexelIntegrator::build_skin_cache() {
   // The hair's shadow on the skin, per head vertex and shadowed light: one shadow march
   // per vertex instead of one per camera sample on the skin. The texels' shadow is soft
-  // at the scale of a curly volume, wider than the head's triangles; the head's own
-  // sharp shadow is still traced per sample.
+  // at the scale of a curly volume, but the scan's triangles on the shoulders and the
+  // forehead are wider than that: where a triangle's corners disagree, the skin's
+  // shadow is marched per pixel (skin_hair_visibility). The head's own sharp shadow is
+  // still traced per sample.
   const scene::Scene& sc = *in_.scene;
   if (!in_.head || !slots_) return;
   const TriMesh& mesh = *in_.head;
@@ -475,12 +477,30 @@ void TexelIntegrator::build_skin_cache() {
   });
 }
 
-float TexelIntegrator::skin_hair_visibility(int slot, const accel::Hit& h) const {
+float TexelIntegrator::skin_hair_visibility(int slot, const accel::Hit& h, const Vec3& x,
+                                            const Vec3& L, float tfar, Scratch& s,
+                                            float* pixel_value) const {
   if (skin_.empty() || !in_.head || h.prim >= in_.head->triangles.size()) return 1.0f;
   const auto& tri = in_.head->triangles[h.prim];
   const size_t S = size_t(slots_);
-  return (1 - h.u - h.v) * skin_[tri[0] * S + size_t(slot)] +
-         h.u * skin_[tri[1] * S + size_t(slot)] + h.v * skin_[tri[2] * S + size_t(slot)];
+  const float a = skin_[tri[0] * S + size_t(slot)], b = skin_[tri[1] * S + size_t(slot)],
+              c = skin_[tri[2] * S + size_t(slot)];
+  // Where the triangle's corners disagree, the hair's shadow edge crosses it: a
+  // triangle of the scan is wider than the shadow of a fringe's tips, so interpolating
+  // would smear a thin shadow over it. March the shadow ray there instead, once per
+  // pixel (the texels' shadow does not change within a pixel's footprint on the skin).
+  if (std::max({a, b, c}) - std::min({a, b, c}) <= kSkinEdge)
+    return (1 - h.u - h.v) * a + h.u * b + h.v * c;
+  if (pixel_value && *pixel_value >= 0) return *pixel_value;
+  const double per_fibre = shadow_extinction_per_fibre(in_.scene->material.hair.opacity);
+  float T = 1.0f;
+  if (per_fibre > 0) {
+    const double max_depth = -std::log(1e-3) / per_fibre;
+    const double tau = ray_optical_depth(x, L, 0.0f, tfar, 0.0f, s, max_depth);
+    T = tau >= max_depth ? 0.0f : float(std::exp(-per_fibre * tau));
+  }
+  if (pixel_value) *pixel_value = T;
+  return T;
 }
 
 Vec2 TexelIntegrator::cache_lookup(uint32_t texel, int slot, const Vec3& uvs,
@@ -713,7 +733,8 @@ Image TexelIntegrator::render(RenderStats* stats, bool progress_enabled) const {
   const int threads = sc.render.threads;
   const CancelFlag* cancel = in_.cancel;
   detail::for_each_tile(region, threads, &progress, cancel, [&](int x0, int y0, int x1, int y1) {
-    Scratch scratch;
+    Scratch scratch, skin_scratch;
+    std::array<float, 8> skin_pixel;  // per light slot: the pixel's marched skin shadow
     std::vector<Vec2> samples(N);
     std::vector<Vec3> dirs(N);
     std::vector<std::optional<accel::Hit>> heads(N);
@@ -726,6 +747,7 @@ Image TexelIntegrator::render(RenderStats* stats, bool progress_enabled) const {
           in_.head_scene->intersect_packet(cam.eye, &dirs[size_t(k)], std::min(16, N - k),
                                            &heads[size_t(k)]);
         scratch.new_pixel();
+        skin_pixel.fill(-1.0f);
         const Vec3 centre = cam.direction(px + 0.5f, py + 0.5f);
         Vec3 sum(0);
         float alpha = 0, coverage = 0, zmin = INFINITY;
@@ -745,16 +767,19 @@ Image TexelIntegrator::render(RenderStats* stats, bool progress_enabled) const {
           if (h) {
             alpha += 1;
             if (rad.transmittance > 0)
-              sum += rad.transmittance *
-                     detail::shade_skin(
-                         *in_.head, sc, *h, cam.eye, dir,
-                         [&](const scene::Light& l, const Vec3& x, const detail::LightSample& ls) {
-                           const int slot = cache_slot_[size_t(&l - sc.lights.data())];
-                           if (slot < 0) return 1.0f;
-                           ++shadows;  // the head's own shadow; the hair's from the skin cache
-                           if (in_.head_scene->occluded(x, ls.L, 0.0f, ls.tfar)) return 0.0f;
-                           return skin_hair_visibility(slot, *h);
-                         });
+              sum +=
+                  rad.transmittance *
+                  detail::shade_skin(
+                      *in_.head, sc, *h, cam.eye, dir,
+                      [&](const scene::Light& l, const Vec3& x, const detail::LightSample& ls) {
+                        const int slot = cache_slot_[size_t(&l - sc.lights.data())];
+                        if (slot < 0) return 1.0f;
+                        ++shadows;  // the head's own shadow; the hair's from the skin cache
+                        if (in_.head_scene->occluded(x, ls.L, 0.0f, ls.tfar)) return 0.0f;
+                        return skin_hair_visibility(
+                            slot, *h, x, ls.L, ls.tfar, skin_scratch,
+                            size_t(slot) < skin_pixel.size() ? &skin_pixel[size_t(slot)] : nullptr);
+                      });
           } else {
             alpha += 1 - rad.transmittance;
             sum += rad.transmittance * sc.render.background;

@@ -255,9 +255,16 @@ class TexelIntegrator {
   static constexpr double kOpaque = 0.02;
   void build_cache(bool progress);
   void build_skin_cache();
-  /// The hair's transmittance toward the light of `slot` at a head hit, interpolated
-  /// from the head's vertices (the skin cache); the head's own shadow is traced apart.
-  float skin_hair_visibility(int slot, const accel::Hit& h) const;
+  /// The hair's transmittance toward the light of `slot` (direction L, extent tfar) at
+  /// the head hit h (point x), interpolated from the head's vertices (the skin cache)
+  /// where they agree within kSkinEdge, else marched from x (once per pixel where
+  /// `pixel_value` is given: a negative *pixel_value is set, a set one is returned);
+  /// the head's own shadow is traced apart.
+  float skin_hair_visibility(int slot, const accel::Hit& h, const Vec3& x, const Vec3& L,
+                             float tfar, Scratch& s, float* pixel_value) const;
+  /// The largest difference between a triangle's corners in the skin cache that is
+  /// still interpolated.
+  static constexpr float kSkinEdge = 0.05f;
 
   TexelInput in_;
   std::vector<Baked> baked_;

@@ -63,8 +63,9 @@ double worst_tile(const Image& a, const Image& b, const std::string& name, int T
 
 // The texel renderer draws the same style as the strands, so once individual fibres
 // are blurred away (Gaussian, radius 3 px at 160 x 160: about one curly volume's
-// width), the images must agree. Measured: RMSE 0.0108, mean colour within 2%, hair
-// coverage 0.116 vs 0.118 (the density model assumes randomly placed fibres; the
+// width), the images must agree. Measured: RMSE 0.0073 (0.0097 before the skin's
+// shadow was marched where the hair's shadow edge crosses a triangle), hair coverage
+// 0.085 vs 0.086 (the density model assumes randomly placed fibres; the
 // strands sit on a low-discrepancy lattice, which covers a little more). Asserted:
 // RMSE 0.02, colour 5%, coverage 10%. Checked by hand: twice the fibre radius (twice
 // the density) fails (RMSE 0.024 and the mean colour); a hair colour 0.03 brighter

@@ -80,13 +80,16 @@ TEST(TexelShadows, StrandsLitByTexelsMatchFibreShadows) {
 
 // The same criterion for both texel modes on the default scene (the short style on the
 // scan) and the long style (procedural head). Measured (256 x 256, 16 spp): default,
-// texel-lit strands 5 tiles over 0.03 (worst 0.059), texels 22 (worst 0.077); long hair,
-// texel-lit strands 1 (worst 0.040), texels 19 (worst 0.095, lighter, where the neck
-// shows between the hair curtains; the neck's worst was 0.242, darker, while the
-// extinction came from the straight texel's cross-section). Asserted per case, from those figures with a margin, so that a
-// regression in either texel mode fails: worst tile under 0.08 for texel-lit strands
-// (the strands' own noise, see above) and 0.11 for texels; at most 1% of the tiles over
-// 0.03 for texel-lit strands and 3% for texels.
+// texel-lit strands 2 tiles over 0.03 (worst 0.047), texels 16 (worst 0.050); long hair,
+// texel-lit strands 0 (worst 0.025), texels 20 (worst 0.059). Before the skin cache
+// marched the triangles that the hair's shadow edge crosses, texels were 23 (worst
+// 0.079, lighter: the fringe's shadow on the forehead was missing) and 21 (worst 0.094,
+// where the neck shows between the hair curtains); earlier still, while the extinction
+// came from the straight texel's cross-section, the neck's worst was 0.242. Asserted
+// per case, from those figures with a margin, so that a regression in either texel
+// mode fails (the interpolated skin shadow fails the texels' bound): worst tile under
+// 0.08 for texel-lit strands (the strands' own noise, see above) and 0.075 for texels;
+// at most 1% of the tiles over 0.03 for texel-lit strands and 3% for texels.
 TEST(TexelShadows, TilesAgreeWithFibreShadowedStrands) {
   const std::string long_hair = std::string(TRESSEL_SOURCE_DIR) + "/scenes/long_hair.json";
   for (const scene::Scene& base : {scene::default_scene(), scene::load_scene(long_hair)}) {
@@ -101,7 +104,7 @@ TEST(TexelShadows, TilesAgreeWithFibreShadowedStrands) {
       std::printf("%s, %s: %d of %d tiles over 0.03, worst %.4f (%+.4f) at (%d, %d)\n",
                   sc.source.c_str(), texels ? "texels" : "texel-lit strands", t.over, t.tiles,
                   t.worst, t.worst_signed, t.worst_x, t.worst_y);
-      EXPECT_LT(t.worst, texels ? 0.11 : 0.08) << sc.source;
+      EXPECT_LT(t.worst, texels ? 0.075 : 0.08) << sc.source;
       EXPECT_LE(t.over, (texels ? 3 : 1) * t.tiles / 100) << sc.source;
     }
   }

@@ -411,9 +411,14 @@ void TexelIntegrator::build_cache(bool progress_enabled) {
             for (size_t i = first; i < points; ++i) {
               // Points on a grid that includes the faces, so neighbours along a volume
               // share their face points (no seams), and the texel's outer layer, where a
-              // camera ray sees most, has its own value.
+              // camera ray sees most, has its own value. Each point is where the curly
+              // volume puts (u, v, t), where the fibres are, not the straight texel's
+              // point there: on a convex head the chord lies below the arc, and its
+              // points saw the hair above them (0.58 expected crossings toward the key
+              // light at the crown against the fibres' 0.32; 0.42 at the volume's points).
               const Vec3 uvs(coord(i % g), coord(i / g % g), coord_s(i / layer));
-              const Vec3 x = hair::texel_point(tx, uvs);
+              const Vec3 x =
+                  ts.volumes[tx.volume].eval(uvs.x, uvs.y, tx.t0 + uvs.z * (tx.t1 - tx.t0));
               const detail::LightSample ls = detail::sample_light(sc.lights[l], x);
               float tfar = ls.tfar, head = 1.0f;
               if (auto h = in_.head_scene->intersect(x, ls.L, 0.0f, ls.tfar)) tfar = h->t, head = 0;

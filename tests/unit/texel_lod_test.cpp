@@ -45,15 +45,17 @@ image::TileComparison tiles(const Image& a, const Image& b) {
 
 // The target is 0.03 for every 32 x 32 tile at 1024 x 1024 after a 6 px blur; here it
 // is scaled to 256 x 256 (1.5 px blur, 8 px tiles). A tile then holds 64 pixels, not
-// 1,024, and the strands' own sampling noise shows: the same strands with another seed
-// have 6 of 1,024 tiles over 0.03 (worst 0.071), so "no tile over 0.03" cannot be
-// asserted at this size. Measured at 256 x 256, 16 spp, on the default scene (the
-// scan): texel-lit strands 5 tiles over 0.03, worst 0.059, within the strands' own
-// noise (on the procedural head before the extinction was taken from the curly
-// volume's own cross-section and the strand's own volume counted: 22, worst 0.117);
-// without any hair shadow 158 tiles, worst 0.84. Asserted: worst tile under 0.08 (the
-// other seed's worst plus an eighth), at most 1% of the tiles over 0.03, the mean
-// colour within 3%, and the hair shadow present (shadows off must differ far more).
+// 1,024, and the strands' own variation shows: the same style with another seed has 6
+// of 1,024 tiles over 0.03 (worst 0.057). Measured at 256 x 256, 16 spp, on the
+// default scene (the scan): texel-lit strands 0 tiles over 0.03, worst 0.0295, since
+// the light cache's points lie on the curly volume (where the strands are) rather than
+// on the straight texels' chords (before: 2 tiles, worst 0.047, the crown too dark;
+// before the extinction was taken from the curly volume's own cross-section and the
+// strand's own volume counted: 22, worst 0.117); without any hair shadow 159 tiles,
+// worst 0.84. Asserted: worst tile under 0.04 (the measured worst and a third more, for
+// Embree's curve hits on another instruction set; the chord-point cache fails it), at
+// most 2 tiles over 0.03, the mean colour within 3%, and the hair shadow present
+// (shadows off must differ far more).
 TEST(TexelShadows, StrandsLitByTexelsMatchFibreShadows) {
   scene::Scene sc = sized(scene::default_scene(), 256, 16);
   Image fibres = render(sc, scene::RenderMode::strands, scene::ShadowMethod::fibres);
@@ -70,8 +72,8 @@ TEST(TexelShadows, StrandsLitByTexelsMatchFibreShadows) {
       "texel-lit vs fibre-lit strands: %d of %d tiles over 0.03, worst %.4f; another "
       "seed: %d, worst %.4f; no shadows: %d, worst %.4f\n",
       t.over, t.tiles, t.worst, noise.over, noise.worst, off.over, off.worst);
-  EXPECT_LT(t.worst, 0.08);
-  EXPECT_LE(t.over, t.tiles / 100);
+  EXPECT_LT(t.worst, 0.04);
+  EXPECT_LE(t.over, 2);
   for (int c = 0; c < 3; ++c) EXPECT_NEAR(mean(texels, c), mean(fibres, c), 0.03 * mean(fibres, c));
   // The shadows are there: without them the image is clearly brighter.
   EXPECT_GT(off.over, 4 * std::max(1, t.over));
@@ -80,16 +82,17 @@ TEST(TexelShadows, StrandsLitByTexelsMatchFibreShadows) {
 
 // The same criterion for both texel modes on the default scene (the short style on the
 // scan) and the long style (procedural head). Measured (256 x 256, 16 spp): default,
-// texel-lit strands 2 tiles over 0.03 (worst 0.047), texels 16 (worst 0.050); long hair,
-// texel-lit strands 0 (worst 0.025), texels 20 (worst 0.059). Before the skin cache
-// marched the triangles that the hair's shadow edge crosses, texels were 23 (worst
-// 0.079, lighter: the fringe's shadow on the forehead was missing) and 21 (worst 0.094,
-// where the neck shows between the hair curtains); earlier still, while the extinction
-// came from the straight texel's cross-section, the neck's worst was 0.242. Asserted
-// per case, from those figures with a margin, so that a regression in either texel
-// mode fails (the interpolated skin shadow fails the texels' bound): worst tile under
-// 0.08 for texel-lit strands (the strands' own noise, see above) and 0.075 for texels;
-// at most 1% of the tiles over 0.03 for texel-lit strands and 3% for texels.
+// texel-lit strands 0 tiles over 0.03 (worst 0.030), texels 16 (worst 0.046); long hair,
+// texel-lit strands 0 (worst 0.027), texels 18 (worst 0.059). Before the light cache's
+// points moved onto the curly volumes, texel-lit strands were 2 (worst 0.047) and 0
+// (0.025); before the skin cache marched the triangles that the hair's shadow edge
+// crosses, texels were 23 (worst 0.079, lighter: the fringe's shadow on the forehead
+// was missing) and 21 (worst 0.094, where the neck shows between the hair curtains);
+// earlier still, while the extinction came from the straight texel's cross-section, the
+// neck's worst was 0.242. Asserted per case, from those figures with a margin, so that
+// a regression in either texel mode fails: worst tile under 0.04 for texel-lit strands
+// (see above) and 0.075 for texels (the interpolated skin shadow fails it); at most 2
+// tiles over 0.03 for texel-lit strands and 3% for texels.
 TEST(TexelShadows, TilesAgreeWithFibreShadowedStrands) {
   const std::string long_hair = std::string(TRESSEL_SOURCE_DIR) + "/scenes/long_hair.json";
   for (const scene::Scene& base : {scene::default_scene(), scene::load_scene(long_hair)}) {
@@ -104,8 +107,8 @@ TEST(TexelShadows, TilesAgreeWithFibreShadowedStrands) {
       std::printf("%s, %s: %d of %d tiles over 0.03, worst %.4f (%+.4f) at (%d, %d)\n",
                   sc.source.c_str(), texels ? "texels" : "texel-lit strands", t.over, t.tiles,
                   t.worst, t.worst_signed, t.worst_x, t.worst_y);
-      EXPECT_LT(t.worst, texels ? 0.075 : 0.08) << sc.source;
-      EXPECT_LE(t.over, (texels ? 3 : 1) * t.tiles / 100) << sc.source;
+      EXPECT_LT(t.worst, texels ? 0.075 : 0.04) << sc.source;
+      EXPECT_LE(t.over, texels ? 3 * t.tiles / 100 : 2) << sc.source;
     }
   }
 }

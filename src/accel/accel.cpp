@@ -418,6 +418,9 @@ RenderScene::RenderScene(Device& device, const TriMesh* head, const CurveSet* ha
   RTCDevice dev = static_cast<RTCDevice>(device.handle());
   RTCScene s = rtcNewScene(dev);
   rtcSetSceneBuildQuality(s, RTC_BUILD_QUALITY_MEDIUM);
+  compact_ =
+      hair && !hair->segment_first.empty() && hair->segment_first.size() >= options.compact_pieces;
+  if (compact_) rtcSetSceneFlags(s, RTC_SCENE_FLAG_COMPACT);
   scene_ = s;
   if (head && !head->triangles.empty()) {
     RTCGeometry g = make_triangles(dev, *head);

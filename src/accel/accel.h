@@ -112,6 +112,13 @@ class RenderScene {
     bool transmittance_filter = true;
     /// Shadow rays stop once transmittance falls below this (the result is then 0).
     float min_transmittance = 1e-3f;
+    /// Build Embree's compact curve BVH (RTC_SCENE_FLAG_COMPACT: leaves that index the
+    /// shared control points instead of copying them) once the curves have at least
+    /// this many BVH pieces. Past about a million pieces it builds in about half the
+    /// time with about a third less memory (the copies' page faults cost more than the
+    /// indirection saves) and traces about 8% slower; below, the copying leaves are
+    /// faster overall (tools/bench, docs/PERFORMANCE.md). 0: always compact.
+    size_t compact_pieces = size_t(1) << 20;
   };
   RenderScene(Device& device, const TriMesh* head, const CurveSet* hair, const Options& options);
   ~RenderScene();
@@ -132,6 +139,8 @@ class RenderScene {
   bool occluded(const Vec3& org, const Vec3& dir, float tnear, float tfar) const;
 
   double build_seconds() const { return build_seconds_; }
+  /// Whether the curves were built as Embree's compact BVH (Options::compact_pieces).
+  bool compact() const { return compact_; }
   const CurveSet* hair() const { return hair_; }
 
  private:
@@ -140,6 +149,7 @@ class RenderScene {
   Options options_;
   void* scene_ = nullptr;
   double build_seconds_ = 0;
+  bool compact_ = false;
 };
 
 /// A ray's stretch [t0, t1] through one texel's bounding box.

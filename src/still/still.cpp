@@ -261,7 +261,9 @@ void render_strands(const scene::Scene& sc, const scene::Model& model, accel::De
   ray_stats(r, rs);
   r.stats.push_back({"curve segments", format("%zu (%zu in the BVH)", model.strands.segments(),
                                               curves.segment_first.size())});
-  r.stats.push_back({"BVH build", format("%.3f s", scene.build_seconds())});
+  r.stats.push_back(
+      {"BVH build", format("%.3f s%s", scene.build_seconds(),
+                           scene.compact() ? " (compact: a million pieces or more)" : "")});
   r.stats.push_back({"shadows", !sc.render.shadows ? "off"
                                 : texel_shadows    ? "texels (light cache; the head traced)"
                                                    : "fibres (a ray through every fibre)"});

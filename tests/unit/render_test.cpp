@@ -181,6 +181,47 @@ TEST(Packets, SixteenCameraRaysHitWhatEachRayHitsAlone) {
   EXPECT_GT(miss, 10);
 }
 
+TEST(Render, CompactCurveBvhDrawsTheSameImage) {
+  // Past a million BVH pieces the curves get Embree's compact BVH (leaves index the
+  // control points instead of copying them); here both are forced on a small scene.
+  // Different leaves and intersectors, the same curves: measured identical here; on the
+  // million-hair default at 1024 x 1024 the mean difference was 3e-8 and the largest
+  // 0.023 (a few pixels). Asserted: at most 0.5% of the pixels apart by more than 1e-4
+  // and RMSE under 1e-3.
+  scene::Scene sc = scene::default_scene();
+  sc.hair.count = 12000;
+  sc.render.width = sc.render.height = 64;
+  sc.render.spp = 4;
+  accel::Device device;
+  scene::Model m = scene::build_model(sc, device);
+  accel::CurveSet cs =
+      render::make_curve_set(m.strands, sc.material.hair.opacity, sc.render.curve_splits);
+  accel::RenderScene::Options compact;
+  compact.compact_pieces = 0;
+  accel::RenderScene a(device, &m.head, &cs, {}), b(device, &m.head, &cs, compact);
+  EXPECT_FALSE(a.compact());
+  EXPECT_TRUE(b.compact());
+  const Image ia = render::render({&sc, &m.head, &cs, &a}, nullptr, false),
+              ib = render::render({&sc, &m.head, &cs, &b}, nullptr, false);
+  double sq = 0, coverage = 0;
+  int apart = 0;
+  for (int y = 0; y < ia.height; ++y)
+    for (int x = 0; x < ia.width; ++x) {
+      coverage += ia.pixel(x, y)[5];
+      float d = 0;
+      for (int c = 0; c < 3; ++c) {
+        const float e = ia.pixel(x, y)[c] - ib.pixel(x, y)[c];
+        sq += double(e) * e, d = std::max(d, std::fabs(e));
+      }
+      apart += d > 1e-4f;
+    }
+  std::printf("compact BVH: %d of %d pixels apart by more than 1e-4, RMSE %.2g\n", apart,
+              ia.width * ia.height, std::sqrt(sq / (3.0 * ia.width * ia.height)));
+  EXPECT_GT(coverage, 0.05 * ia.width * ia.height);  // the hair is there
+  EXPECT_LE(apart, ia.width * ia.height / 200);
+  EXPECT_LT(std::sqrt(sq / (3.0 * ia.width * ia.height)), 1e-3);
+}
+
 TEST(Render, IdenticalPixelsOnAnyThreadCount) {
   scene::Scene sc = scene::default_scene();
   sc.hair.count = 12000;

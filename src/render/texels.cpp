@@ -482,9 +482,9 @@ void TexelIntegrator::build_skin_cache() {
   });
 }
 
-float TexelIntegrator::skin_hair_visibility(int slot, const accel::Hit& h, const Vec3& x,
-                                            const Vec3& L, float tfar, Scratch& s,
-                                            float* pixel_value) const {
+float TexelIntegrator::skin_hair_visibility(size_t light, const accel::Hit& h, const Vec3& x,
+                                            Scratch& s, PixelSkin* pixel) const {
+  const int slot = cache_slot_[light];
   if (skin_.empty() || !in_.head || h.prim >= in_.head->triangles.size()) return 1.0f;
   const auto& tri = in_.head->triangles[h.prim];
   const size_t S = size_t(slots_);
@@ -493,18 +493,35 @@ float TexelIntegrator::skin_hair_visibility(int slot, const accel::Hit& h, const
   // Where the triangle's corners disagree, the hair's shadow edge crosses it: a
   // triangle of the scan is wider than the shadow of a fringe's tips, so interpolating
   // would smear a thin shadow over it. March the shadow ray there instead, once per
-  // pixel (the texels' shadow does not change within a pixel's footprint on the skin).
+  // pixel, from where the pixel's centre ray meets the skin (the texels' shadow does not
+  // change within a pixel's footprint; the centre makes the value the same at any spp).
   if (std::max({a, b, c}) - std::min({a, b, c}) <= kSkinEdge)
     return (1 - h.u - h.v) * a + h.u * b + h.v * c;
-  if (pixel_value && *pixel_value >= 0) return *pixel_value;
+  const bool shared = pixel && size_t(slot) < pixel->value.size();
+  if (shared && pixel->value[size_t(slot)] >= 0) return pixel->value[size_t(slot)];
+  Vec3 org = x;
+  if (pixel) {
+    if (!pixel->centre_done) {
+      pixel->centre_done = true;
+      if (auto hc = in_.head_scene->intersect(pixel->eye, pixel->centre, 0.0f, INFINITY)) {
+        const Vec3 p = pixel->eye + hc->t * pixel->centre;
+        Vec3 ng = glm::normalize(hc->ng);
+        if (glm::dot(ng, pixel->centre) > 0) ng = -ng;
+        pixel->centre_org = p + ng * (1e-4f * (1.0f + glm::length(p)));
+        pixel->centre_hit = true;
+      }
+    }
+    if (pixel->centre_hit) org = pixel->centre_org;
+  }
+  const detail::LightSample ls = detail::sample_light(in_.scene->lights[light], org);
   const double per_fibre = shadow_extinction_per_fibre(in_.scene->material.hair.opacity);
   float T = 1.0f;
   if (per_fibre > 0) {
     const double max_depth = -std::log(1e-3) / per_fibre;
-    const double tau = ray_optical_depth(x, L, 0.0f, tfar, 0.0f, s, max_depth);
+    const double tau = ray_optical_depth(org, ls.L, 0.0f, ls.tfar, 0.0f, s, max_depth);
     T = tau >= max_depth ? 0.0f : float(std::exp(-per_fibre * tau));
   }
-  if (pixel_value) *pixel_value = T;
+  if (shared) pixel->value[size_t(slot)] = T;
   return T;
 }
 
@@ -739,7 +756,7 @@ Image TexelIntegrator::render(RenderStats* stats, bool progress_enabled) const {
   const CancelFlag* cancel = in_.cancel;
   detail::for_each_tile(region, threads, &progress, cancel, [&](int x0, int y0, int x1, int y1) {
     Scratch scratch, skin_scratch;
-    std::array<float, 8> skin_pixel;  // per light slot: the pixel's marched skin shadow
+    PixelSkin skin_pixel;
     std::vector<Vec2> samples(N);
     std::vector<Vec3> dirs(N);
     std::vector<std::optional<accel::Hit>> heads(N);
@@ -752,8 +769,8 @@ Image TexelIntegrator::render(RenderStats* stats, bool progress_enabled) const {
           in_.head_scene->intersect_packet(cam.eye, &dirs[size_t(k)], std::min(16, N - k),
                                            &heads[size_t(k)]);
         scratch.new_pixel();
-        skin_pixel.fill(-1.0f);
         const Vec3 centre = cam.direction(px + 0.5f, py + 0.5f);
+        skin_pixel = PixelSkin{cam.eye, centre};
         Vec3 sum(0);
         float alpha = 0, coverage = 0, zmin = INFINITY;
         for (int k = 0; k < N; ++k) {
@@ -772,19 +789,16 @@ Image TexelIntegrator::render(RenderStats* stats, bool progress_enabled) const {
           if (h) {
             alpha += 1;
             if (rad.transmittance > 0)
-              sum +=
-                  rad.transmittance *
-                  detail::shade_skin(
-                      *in_.head, sc, *h, cam.eye, dir,
-                      [&](const scene::Light& l, const Vec3& x, const detail::LightSample& ls) {
-                        const int slot = cache_slot_[size_t(&l - sc.lights.data())];
-                        if (slot < 0) return 1.0f;
-                        ++shadows;  // the head's own shadow; the hair's from the skin cache
-                        if (in_.head_scene->occluded(x, ls.L, 0.0f, ls.tfar)) return 0.0f;
-                        return skin_hair_visibility(
-                            slot, *h, x, ls.L, ls.tfar, skin_scratch,
-                            size_t(slot) < skin_pixel.size() ? &skin_pixel[size_t(slot)] : nullptr);
-                      });
+              sum += rad.transmittance *
+                     detail::shade_skin(
+                         *in_.head, sc, *h, cam.eye, dir,
+                         [&](const scene::Light& l, const Vec3& x, const detail::LightSample& ls) {
+                           const size_t li = size_t(&l - sc.lights.data());
+                           if (cache_slot_[li] < 0) return 1.0f;
+                           ++shadows;  // the head's own shadow; the hair's from the skin cache
+                           if (in_.head_scene->occluded(x, ls.L, 0.0f, ls.tfar)) return 0.0f;
+                           return skin_hair_visibility(li, *h, x, skin_scratch, &skin_pixel);
+                         });
           } else {
             alpha += 1 - rad.transmittance;
             sum += rad.transmittance * sc.render.background;

@@ -255,13 +255,22 @@ class TexelIntegrator {
   static constexpr double kOpaque = 0.02;
   void build_cache(bool progress);
   void build_skin_cache();
-  /// The hair's transmittance toward the light of `slot` (direction L, extent tfar) at
-  /// the head hit h (point x), interpolated from the head's vertices (the skin cache)
-  /// where they agree within kSkinEdge, else marched from x (once per pixel where
-  /// `pixel_value` is given: a negative *pixel_value is set, a set one is returned);
-  /// the head's own shadow is traced apart.
-  float skin_hair_visibility(int slot, const accel::Hit& h, const Vec3& x, const Vec3& L,
-                             float tfar, Scratch& s, float* pixel_value) const;
+  /// What the texel render's samples of one pixel share about the skin's shadow: the
+  /// pixel's centre ray, where it meets the skin (found when first needed), and per
+  /// light slot the hair's shadow marched there (negative: not yet).
+  struct PixelSkin {
+    Vec3 eye{0}, centre{0};
+    bool centre_done = false, centre_hit = false;
+    Vec3 centre_org{0};
+    std::array<float, 8> value{-1, -1, -1, -1, -1, -1, -1, -1};
+  };
+  /// The hair's transmittance toward light `light` at the head hit h (shading point x),
+  /// interpolated from the head's vertices (the skin cache) where they agree within
+  /// kSkinEdge, else marched once per pixel (with `pixel`) from the pixel centre's skin
+  /// point (or x, where the centre ray misses the head). The head's own shadow is traced
+  /// apart.
+  float skin_hair_visibility(size_t light, const accel::Hit& h, const Vec3& x, Scratch& s,
+                             PixelSkin* pixel) const;
   /// The largest difference between a triangle's corners in the skin cache that is
   /// still interpolated.
   static constexpr float kSkinEdge = 0.05f;

@@ -63,7 +63,7 @@ double worst_tile(const Image& a, const Image& b, const std::string& name, int T
 
 // The texel renderer draws the same style as the strands, so once individual fibres
 // are blurred away (Gaussian, radius 3 px at 160 x 160: about one curly volume's
-// width), the images must agree. Measured: RMSE 0.0073 (0.0097 before the skin's
+// width), the images must agree. Measured: RMSE 0.0084 (0.0097 before the skin's
 // shadow was marched where the hair's shadow edge crosses a triangle), hair coverage
 // 0.085 vs 0.086 (the density model assumes randomly placed fibres; the
 // strands sit on a low-discrepancy lattice, which covers a little more). Asserted:

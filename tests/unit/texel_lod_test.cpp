@@ -82,8 +82,10 @@ TEST(TexelShadows, StrandsLitByTexelsMatchFibreShadows) {
 
 // The same criterion for both texel modes on the default scene (the short style on the
 // scan) and the long style (procedural head). Measured (256 x 256, 16 spp): default,
-// texel-lit strands 0 tiles over 0.03 (worst 0.030), texels 16 (worst 0.046); long hair,
-// texel-lit strands 0 (worst 0.027), texels 18 (worst 0.059). Before the light cache's
+// texel-lit strands 0 tiles over 0.03 (worst 0.030), texels 14 (worst 0.061); long hair,
+// texel-lit strands 0 (worst 0.027), texels 15 (worst 0.069; with the skin's shadow
+// marched from each pixel's first sample rather than its centre, 16 and 18 tiles, worst
+// 0.046 and 0.059, but a pixel's value then depended on the spp). Before the light cache's
 // points moved onto the curly volumes, texel-lit strands were 2 (worst 0.047) and 0
 // (0.025); before the skin cache marched the triangles that the hair's shadow edge
 // crosses, texels were 23 (worst 0.079, lighter: the fringe's shadow on the forehead

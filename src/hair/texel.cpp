@@ -296,26 +296,6 @@ bool clip_texel(const StraightTexel& tx, const Vec3& org, const Vec3& dir, float
   return true;
 }
 
-float DensityMap::lookup(float u, float v, float level) const {
-  if (levels.empty()) return 0;
-  level = std::clamp(level, 0.0f, float(max_level()));
-  auto at = [&](int l) {
-    const int m = size >> l;
-    const std::vector<float>& g = levels[size_t(l)];
-    float x = std::clamp(u * m - 0.5f, 0.0f, float(m - 1)),
-          y = std::clamp(v * m - 0.5f, 0.0f, float(m - 1));
-    int x0 = std::min(int(x), m - 1), y0 = std::min(int(y), m - 1);
-    int x1 = std::min(x0 + 1, m - 1), y1 = std::min(y0 + 1, m - 1);
-    float fx = x - x0, fy = y - y0;
-    return (1 - fy) * ((1 - fx) * g[size_t(y0 * m + x0)] + fx * g[size_t(y0 * m + x1)]) +
-           fy * ((1 - fx) * g[size_t(y1 * m + x0)] + fx * g[size_t(y1 * m + x1)]);
-  };
-  int l0 = int(level);
-  float f = level - l0;
-  float a = at(l0);
-  return f > 0 && l0 < max_level() ? a + f * (at(l0 + 1) - a) : a;
-}
-
 float HairEnds::alive(float u, float v, float t) const {
   const float x = t - b * u - c * v;
   if (x <= r0) return survival[0];

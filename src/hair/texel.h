@@ -5,6 +5,7 @@
 // levels), their radius, the fibre tangent field dT/dt and their colour.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <vector>
@@ -76,10 +77,31 @@ bool clip_texel(const TexelFaces& tf, const Vec3& dir, float tnear, float tfar, 
 struct DensityMap {
   int size = 0;                            ///< M, a power of two
   std::vector<std::vector<float>> levels;  ///< level l is (M >> l)^2 values, row-major in v
-  /// Bilinear within levels, linear between them; level 0 is the finest.
-  float lookup(float u, float v, float level) const;
+  /// Bilinear within levels, linear between them; level 0 is the finest. (Inline: the
+  /// texel march calls it at every step.)
+  inline float lookup(float u, float v, float level) const;
   int max_level() const { return int(levels.size()) - 1; }
 };
+
+inline float DensityMap::lookup(float u, float v, float level) const {
+  if (levels.empty()) return 0;
+  level = std::clamp(level, 0.0f, float(max_level()));
+  auto at = [&](int l) {
+    const int m = size >> l;
+    const std::vector<float>& g = levels[size_t(l)];
+    float x = std::clamp(u * m - 0.5f, 0.0f, float(m - 1)),
+          y = std::clamp(v * m - 0.5f, 0.0f, float(m - 1));
+    int x0 = std::min(int(x), m - 1), y0 = std::min(int(y), m - 1);
+    int x1 = std::min(x0 + 1, m - 1), y1 = std::min(y0 + 1, m - 1);
+    float fx = x - x0, fy = y - y0;
+    return (1 - fy) * ((1 - fx) * g[size_t(y0 * m + x0)] + fx * g[size_t(y0 * m + x1)]) +
+           fy * ((1 - fx) * g[size_t(y1 * m + x0)] + fx * g[size_t(y1 * m + x1)]);
+  };
+  int l0 = int(level);
+  float f = level - l0;
+  float a = at(l0);
+  return f > 0 && l0 < max_level() ? a + f * (at(l0 + 1) - a) : a;
+}
 
 /// Where a curly volume's hairs end: t_end ~ a + b u + c v, the least-squares plane
 /// through the hairs' ends (a cut is slanted across a volume: the fringe's angle cut

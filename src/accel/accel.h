@@ -100,6 +100,7 @@ struct CurveSet {
   std::vector<uint32_t> segment_hair;   ///< per segment: the hair it belongs to
   std::vector<float> hair_opacity;      ///< per hair, in [0,1]: fraction of light a crossing blocks
   std::vector<Vec3> hair_color;  ///< per hair albedo for the integrators (negative: the material's)
+  int splits = 1;  ///< BVH pieces per Bezier segment (pieces of a hair follow one another)
   size_t hairs() const { return hair_opacity.size(); }
 };
 

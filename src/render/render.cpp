@@ -79,9 +79,14 @@ std::vector<std::string> render_channels(const scene::Scene& sc) {
   return ch;
 }
 
+int auto_curve_splits(size_t segments) {
+  return segments < 1000000 ? 4 : 3;
+}
+
 accel::CurveSet make_curve_set(const hair::Strands& strands, float opacity, int splits) {
   accel::CurveSet cs;
-  splits = std::max(1, splits);
+  splits = splits > 0 ? splits : auto_curve_splits(strands.segments());
+  cs.splits = splits;
   cs.hair_opacity.assign(strands.size(), opacity);
   cs.hair_color = strands.color;
   cs.hair_color.resize(strands.size(), Vec3(-1));
@@ -151,10 +156,10 @@ struct Shader {
   }
 
   /// The hit's position along hair h, in segments ([0, n]): the BVH pieces of hair h
-  /// follow one another, curve_splits to a segment.
+  /// follow one another, the curve set's splits to a segment.
   float hair_c(const accel::Hit& h, uint32_t hair) const {
     const hair::Strands& st = *in.strands;
-    const int splits = std::max(1, sc.render.curve_splits);
+    const int splits = std::max(1, in.curves->splits);
     const uint32_t first = uint32_t(splits) * ((st.offset[hair] - hair) / 3);
     const uint32_t piece = h.prim - first;
     return (float(piece) + h.u) / float(splits);

@@ -29,8 +29,14 @@ struct PinholeCamera {
 /// With E the incoming ray direction the highlight lies on Kajiya-Kay's mirror cone.
 Vec3 kajiya_kay(const scene::KajiyaKay& m, const Vec3& T, const Vec3& L, const Vec3& E);
 
+/// render.curve_splits "auto": 4 pieces a segment below a million segments, 3 from there
+/// on. Splitting tightens the curves' boxes (faster rays) but the BVH build and its
+/// memory grow with the pieces; past a million segments (500,000 hairs of the default
+/// style) 3 pieces render 20% slower and build 30% faster, 11% less time in all and a
+/// fifth less memory (docs/PERFORMANCE.md).
+int auto_curve_splits(size_t segments);
 /// Converts strands to Embree curves, each segment split exactly into `splits`
-/// de Casteljau pieces (same curve; smaller boxes trace faster).
+/// de Casteljau pieces (same curve; smaller boxes trace faster); 0: auto_curve_splits.
 accel::CurveSet make_curve_set(const hair::Strands& strands, float opacity, int splits);
 
 struct RenderStats {

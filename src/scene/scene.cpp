@@ -209,7 +209,7 @@ const std::string& default_scene_json() {
     "background": [0.05, 0.055, 0.065],
     "ambient": [0.07, 0.07, 0.08],
     "exposure": 1.0,
-    "curve_splits": 4,
+    "curve_splits": "auto",
     "bounces": 0,
     "texel": { "tolerance": 0.1, "density_resolution": 8, "steps": 4, "light_samples": 3,
                "light_samples_along": 3 }
@@ -564,7 +564,17 @@ void read_render(ReadContext& ctx, const json* j, RenderSettings& s) {
   r.vec3("background", s.background, 0.0f, 1e6f);
   r.vec3("ambient", s.ambient, 0.0f, 1e6f);
   r.number("exposure", s.exposure, 0.0f, 1e6f, true);
-  r.integer("curve_splits", s.curve_splits, 1, 16);
+  if (const json* v = r.take("curve_splits")) {
+    // "auto" (from the segment count: render::auto_curve_splits) or 1..16 pieces.
+    if (v->is_string() && v->get<std::string>() == "auto") {
+      s.curve_splits = 0;
+    } else if (v->is_number_integer() && v->get<long long>() >= 1 && v->get<long long>() <= 16) {
+      s.curve_splits = int(v->get<long long>());
+    } else {
+      ctx.problem("/render/curve_splits",
+                  "must be \"auto\" or an integer in [1, 16] (got " + v->dump() + ")");
+    }
+  }
   r.integer("bounces", s.bounces, 0, 64);
   if (const json* b = r.take("pixel_bounds")) {
     // [x0, x1, y0, y1], half-open pixel ranges; checked against the size in validate.

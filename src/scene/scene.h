@@ -165,7 +165,9 @@ struct RenderSettings {
   Vec3 background{0.05f, 0.055f, 0.065f};
   Vec3 ambient{0.07f, 0.07f, 0.08f};
   float exposure = 1.0f;  ///< PNG preview only; the EXR stays scene-referred
-  int curve_splits = 4;   ///< exact de Casteljau pieces per segment in the BVH (speed only)
+  /// Exact de Casteljau pieces per segment in the BVH (speed and memory only); 0: "auto",
+  /// chosen from the segment count (render::auto_curve_splits).
+  int curve_splits = 0;
   /// Strands with the chiang model: path-traced bounces through the hair after the
   /// direct lighting (importance-sampled, Russian roulette); 0 = direct only.
   int bounces = 0;

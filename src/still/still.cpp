@@ -259,8 +259,10 @@ void render_strands(const scene::Scene& sc, const scene::Model& model, accel::De
     r.image.attributes.push_back({"tressel/group_ids", group_table(model)});
   if (crypto) add_cryptomatte_metadata(model, r.image);
   ray_stats(r, rs);
-  r.stats.push_back({"curve segments", format("%zu (%zu in the BVH)", model.strands.segments(),
-                                              curves.segment_first.size())});
+  r.stats.push_back(
+      {"curve segments", format("%zu (%zu in the BVH: %d pieces each%s)", model.strands.segments(),
+                                curves.segment_first.size(), curves.splits,
+                                sc.render.curve_splits > 0 ? "" : ", render.curve_splits auto")});
   r.stats.push_back(
       {"BVH build", format("%.3f s%s", scene.build_seconds(),
                            scene.compact() ? " (compact: a million pieces or more)" : "")});

@@ -181,6 +181,24 @@ TEST(Packets, SixteenCameraRaysHitWhatEachRayHitsAlone) {
   EXPECT_GT(miss, 10);
 }
 
+TEST(Render, AutoCurveSplitsFollowTheSegmentCount) {
+  // render.curve_splits "auto" (the default): 4 pieces a segment below a million
+  // segments, 3 from there on; an explicit count is kept.
+  EXPECT_EQ(render::auto_curve_splits(81200), 4);
+  EXPECT_EQ(render::auto_curve_splits(999999), 4);
+  EXPECT_EQ(render::auto_curve_splits(1000000), 3);
+  EXPECT_EQ(render::auto_curve_splits(2000000), 3);
+  EXPECT_EQ(scene::default_scene().render.curve_splits, 0);
+  hair::Strands s =
+      straight_fibres({{Vec3(0), Vec3(1, 0, 0)}, {Vec3(0, 1, 0), Vec3(1, 1, 0)}}, 0.01f);
+  const accel::CurveSet a = render::make_curve_set(s, 0.5f, 0),
+                        b = render::make_curve_set(s, 0.5f, 2);
+  EXPECT_EQ(a.splits, 4);
+  EXPECT_EQ(a.segment_first.size(), 8u);
+  EXPECT_EQ(b.splits, 2);
+  EXPECT_EQ(b.segment_first.size(), 4u);
+}
+
 TEST(Render, CompactCurveBvhDrawsTheSameImage) {
   // Past a million BVH pieces the curves get Embree's compact BVH (leaves index the
   // control points instead of copying them); here both are forced on a small scene.

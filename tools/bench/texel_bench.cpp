@@ -3,11 +3,11 @@
 // The default style (or a scene file) with 1x, 4x and 16x its hairs (the same curly
 // volumes, more hairs in each), each rendered three ways through still::render:
 // strands with fibre shadows, strands with texel shadows (render.shadows "texels"),
-// and texels. Per configuration: modeling, prep (curve BVH; texel set, BVHs and the
-// light cache), render, total (prep + render; medians of `runs`), and the process's
-// peak resident memory while it ran (VmHWM, reset before each configuration; it
-// includes the model, whose strands grow with the count), and the renderer's own
-// geometry (still::Result::geometry_bytes: arrays and Embree's BVH memory).
+// and texels (and, for the shadows' share of the render, the strands unshadowed). Per
+// configuration: modeling, prep (curve BVH; texel set, BVHs and the light cache), render, total
+// (prep + render; medians of `runs`), and the process's peak resident memory while it ran (VmHWM,
+// reset before each configuration; it includes the model, whose strands grow with the count), and
+// the renderer's own geometry (still::Result::geometry_bytes: arrays and Embree's BVH memory).
 // Then, at 1x: the tile-wise faithfulness of texels and of texel-shadowed strands to
 // fibre-shadowed strands (Gaussian blur of 6 px, 32 x 32 tiles, mean absolute RGB
 // over 0.03), on the scene and on scenes/long_hair.json; and time to equal noise:
@@ -193,6 +193,17 @@ int main(int argc, char** argv) {
                   t.geometry_mb);
       std::fflush(stdout);
     }
+    {
+      // The same strands unshadowed: what the camera rays cost, for the shadows' share.
+      scene::Scene bare = configured(sc, kConfigs[0]);
+      bare.render.shadows = false;
+      row.push_back(time_config(bare, m, device, args.runs));
+      const Timing& t = row.back();
+      std::printf("%4dx %8zu %7.3f | %-24s %8.3f %8.3f %8.3f %8.0f %8.1f\n", scale,
+                  m.strands.size(), m.total_seconds(), "strands, no shadows", t.prep, t.render,
+                  t.total, t.peak_mb, t.geometry_mb);
+      std::fflush(stdout);
+    }
     all.push_back(std::move(row));
   }
   std::printf("\nratios (targets in parentheses)\n");
@@ -207,6 +218,12 @@ int main(int argc, char** argv) {
   std::printf("  %dx / %dx render: strands %.2f, texel-shadowed strands %.2f, texels %.2f\n",
               scales.back(), scales.front(), last[0].render / first[0].render,
               last[1].render / first[1].render, last[2].render / first[2].render);
+  std::printf(
+      "  shadows' share of the render (render - unshadowed render), %dx -> %dx: fibre shadows "
+      "%.3f -> %.3f s, texel shadows %.3f -> %.3f s\n",
+      scales.front(), scales.back(), first[0].render - first[3].render,
+      last[0].render - last[3].render, first[1].render - first[3].render,
+      last[1].render - last[3].render);
   std::printf(
       "  %dx / %dx peak MB (process): strands %.2f, texels %.2f; render geometry MB: "
       "strands %.2f, texels %.2f\n",

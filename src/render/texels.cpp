@@ -468,14 +468,8 @@ void TexelIntegrator::build_skin_cache() {
         for (size_t l = 0; l < sc.lights.size(); ++l) {
           if (cache_slot_[l] < 0) continue;
           const detail::LightSample ls = detail::sample_light(sc.lights[l], x);
-          const double per_fibre = shadow_extinction_per_fibre(sc.material.hair.opacity);
-          float T = 1.0f;
-          if (per_fibre > 0) {
-            const double max_depth = -std::log(1e-3) / per_fibre;
-            const double tau = ray_optical_depth(x, ls.L, 0.0f, ls.tfar, 0.0f, scratch, max_depth);
-            T = tau >= max_depth ? 0.0f : float(std::exp(-per_fibre * tau));
-          }
-          skin_[v * size_t(slots_) + size_t(cache_slot_[l])] = T;
+          skin_[v * size_t(slots_) + size_t(cache_slot_[l])] =
+              hair_transmittance(x, ls.L, 0.0f, ls.tfar, scratch, 0.0f);
         }
       }
     });
@@ -514,13 +508,7 @@ float TexelIntegrator::skin_hair_visibility(size_t light, const accel::Hit& h, c
     if (pixel->centre_hit) org = pixel->centre_org;
   }
   const detail::LightSample ls = detail::sample_light(in_.scene->lights[light], org);
-  const double per_fibre = shadow_extinction_per_fibre(in_.scene->material.hair.opacity);
-  float T = 1.0f;
-  if (per_fibre > 0) {
-    const double max_depth = -std::log(1e-3) / per_fibre;
-    const double tau = ray_optical_depth(org, ls.L, 0.0f, ls.tfar, 0.0f, s, max_depth);
-    T = tau >= max_depth ? 0.0f : float(std::exp(-per_fibre * tau));
-  }
+  const float T = hair_transmittance(org, ls.L, 0.0f, ls.tfar, s, 0.0f);
   if (shared) pixel->value[size_t(slot)] = T;
   return T;
 }
@@ -621,16 +609,21 @@ double TexelIntegrator::ray_optical_depth(const Vec3& org, const Vec3& dir, floa
   });
 }
 
-float TexelIntegrator::transmittance(const Vec3& org, const Vec3& dir, float tnear, float tfar,
-                                     Scratch& s, float footprint) const {
-  if (in_.head_scene->occluded(org, dir, tnear, tfar)) return 0.0f;
+float TexelIntegrator::hair_transmittance(const Vec3& org, const Vec3& dir, float tnear, float tfar,
+                                          Scratch& s, float footprint) const {
   // See shadow_extinction_per_fibre. Like the strand shadow rays, stop once less than
   // 1e-3 gets through (the result is then 0).
   const double per_fibre = shadow_extinction_per_fibre(in_.scene->material.hair.opacity);
   if (per_fibre <= 0) return 1.0f;
   const double max_depth = -std::log(1e-3) / per_fibre;
-  double tau = ray_optical_depth(org, dir, tnear, tfar, footprint, s, max_depth);
+  const double tau = ray_optical_depth(org, dir, tnear, tfar, footprint, s, max_depth);
   return tau >= max_depth ? 0.0f : float(std::exp(-per_fibre * tau));
+}
+
+float TexelIntegrator::transmittance(const Vec3& org, const Vec3& dir, float tnear, float tfar,
+                                     Scratch& s, float footprint) const {
+  if (in_.head_scene->occluded(org, dir, tnear, tfar)) return 0.0f;
+  return hair_transmittance(org, dir, tnear, tfar, s, footprint);
 }
 
 template <class Marcher>

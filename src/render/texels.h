@@ -243,6 +243,10 @@ class TexelIntegrator {
   /// The optical-depth accumulation over whatever `marcher` walks, to max_depth.
   template <class Marcher>
   double depth_march(const Vec3& dir, double max_depth, Marcher&& marcher) const;
+  /// The hair's part of transmittance(): exp(-opacity x optical depth), 0 once less
+  /// than 1e-3 gets through; the head is not traced.
+  float hair_transmittance(const Vec3& org, const Vec3& dir, float tnear, float tfar, Scratch& s,
+                           float footprint) const;
   /// Optical depth over a ray, gathering texels window by window from the first entry.
   double ray_optical_depth(const Vec3& org, const Vec3& dir, float tnear, float tfar,
                            float footprint, Scratch& s, double max_depth) const;

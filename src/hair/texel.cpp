@@ -252,23 +252,11 @@ TexelFaces texel_faces(const StraightTexel& tx, const Vec3& org) {
   return tf;
 }
 
-bool clip_texel(const TexelFaces& tf, const Vec3& dir, float tnear, float tfar, TexelClip* out) {
-  // The six faces' quadratics at once (laid out for the compiler to vectorize).
-  float qa[6], qb[6], qc[6];
-  for (size_t f = 0; f < 6; ++f) {
-    qa[f] = dir.x * tf.a[0][f] + dir.y * tf.a[1][f] + dir.z * tf.a[2][f];
-    qb[f] = dir.x * tf.b[0][f] + dir.y * tf.b[1][f] + dir.z * tf.b[2][f];
-    qc[f] = dir.x * tf.c[0][f] + dir.y * tf.c[1][f] + dir.z * tf.c[2][f];
-  }
-  Root roots[12];
-  int face_of[12];
-  int n = 0;
-  for (int f = 0; f < 6; ++f) {
-    const int before = n;
-    face_roots(tf, f, dir, qa[f], qb[f], qc[f], roots, &n);
-    for (int i = before; i < n; ++i) face_of[i] = f;
-  }
-  if (n < 2) return false;
+namespace {
+
+/// The clip from the roots found on faces face_of[]: the smallest and the largest.
+bool clip_from_roots(const Root* roots, const int* face_of, int n, float tnear, float tfar,
+                     TexelClip* out, uint8_t* faces) {
   int lo = 0, hi = 0;
   for (int i = 1; i < n; ++i) {
     if (roots[i].t < roots[lo].t) lo = i;
@@ -277,10 +265,60 @@ bool clip_texel(const TexelFaces& tf, const Vec3& dir, float tnear, float tfar, 
   out->t0 = roots[lo].t, out->t1 = roots[hi].t;
   out->exact0 = out->t0 >= tnear, out->exact1 = out->t1 <= tfar;
   out->t0 = std::max(out->t0, tnear), out->t1 = std::min(out->t1, tfar);
+  // A hint only from a clean crossing: where the line meets the boundary more than
+  // twice (a texel whose faces bend), the next ray's two faces need not be its ends.
+  if (faces) *faces = n == 2 ? uint8_t(face_of[lo] | face_of[hi] << 3) : kNoFaces;
   if (!(out->t0 < out->t1)) return false;
   out->uvs0 = uvs_on_face(face_of[lo], roots[lo].pu, roots[lo].pv);
   out->uvs1 = uvs_on_face(face_of[hi], roots[hi].pu, roots[hi].pv);
   return true;
+}
+
+inline void face_quadratic(const TexelFaces& tf, const Vec3& dir, size_t f, float* a, float* b,
+                           float* c) {
+  *a = dir.x * tf.a[0][f] + dir.y * tf.a[1][f] + dir.z * tf.a[2][f];
+  *b = dir.x * tf.b[0][f] + dir.y * tf.b[1][f] + dir.z * tf.b[2][f];
+  *c = dir.x * tf.c[0][f] + dir.y * tf.c[1][f] + dir.z * tf.c[2][f];
+}
+
+}  // namespace
+
+bool clip_texel(const TexelFaces& tf, const Vec3& dir, float tnear, float tfar, TexelClip* out,
+                uint8_t* faces) {
+  Root roots[12];
+  int face_of[12];
+  int n = 0;
+  if (faces && *faces != kNoFaces) {
+    // The hinted faces only: a ray of the same pixel most often crosses the same two.
+    const int hinted[2] = {*faces & 7, *faces >> 3 & 7};
+    for (int i = 0; i < (hinted[0] == hinted[1] ? 1 : 2); ++i) {
+      const int f = hinted[i];
+      float a, b, c;
+      face_quadratic(tf, dir, size_t(f), &a, &b, &c);
+      const int before = n;
+      face_roots(tf, f, dir, a, b, c, roots, &n);
+      for (int j = before; j < n; ++j) face_of[j] = f;
+    }
+    if (n == 2) return clip_from_roots(roots, face_of, n, tnear, tfar, out, faces);
+    n = 0;
+  }
+  // The six faces' quadratics at once (laid out for the compiler to vectorize).
+  float qa[6], qb[6], qc[6];
+  for (size_t f = 0; f < 6; ++f) face_quadratic(tf, dir, f, &qa[f], &qb[f], &qc[f]);
+  for (int f = 0; f < 6; ++f) {
+    const int before = n;
+    face_roots(tf, f, dir, qa[f], qb[f], qc[f], roots, &n);
+    for (int i = before; i < n; ++i) face_of[i] = f;
+  }
+  if (n < 2) {
+    if (faces) *faces = kNoFaces;
+    return false;
+  }
+  return clip_from_roots(roots, face_of, n, tnear, tfar, out, faces);
+}
+
+bool clip_texel(const TexelFaces& tf, const Vec3& dir, float tnear, float tfar, TexelClip* out) {
+  return clip_texel(tf, dir, tnear, tfar, out, nullptr);
 }
 
 bool clip_texel(const StraightTexel& tx, const Vec3& org, const Vec3& dir, float tnear, float tfar,

@@ -71,6 +71,20 @@ struct TexelFaces {
 TexelFaces texel_faces(const StraightTexel& tx, const Vec3& org);
 /// clip_texel for a ray from the origin `tf` was made for; the same result.
 bool clip_texel(const TexelFaces& tf, const Vec3& dir, float tnear, float tfar, TexelClip* out);
+/// The faces a clip's ends lie on, as a hint for the next clip of the same texel by a
+/// nearby ray (the samples of one pixel): entry face | exit face << 3; kNoFaces: none.
+constexpr uint8_t kNoFaces = 0xFF;
+/// clip_texel with a face hint. With a hint, only those one or two faces are solved,
+/// and their roots are taken if there are exactly two: a line meets the boundary of a
+/// convex texel twice, so they are the clip's ends. Otherwise (no hint, the ray left a
+/// face, or more crossings) it is the full clip. *faces becomes this clip's faces
+/// (kNoFaces on a miss, or where the full clip found more than two crossings). A texel
+/// whose faces bend can be crossed four times by a ray that the hint's faces cross
+/// twice; the clip is then that pair's stretch, where the full clip spans all four
+/// crossings (gap included): 1 in 400 of the camera's hinted clips on the default
+/// scene, which changes 0.01% of its pixels by more than 0.01.
+bool clip_texel(const TexelFaces& tf, const Vec3& dir, float tnear, float tfar, TexelClip* out,
+                uint8_t* faces);
 
 /// Hairs per unit (u, v) area in one curly volume, splatted bilinearly on an M x M
 /// cell-centred grid, with levels prefiltered by 2x2 averaging down to 1 x 1.

@@ -138,13 +138,21 @@ float TexelIntegrator::extinction_scale(uint32_t k, const Vec3& uvs, const Vec3&
 
 template <class Knot>
 bool TexelIntegrator::open_span(const accel::TexelInterval& box, const Vec3& org, const Vec3& dir,
-                                Scratch::Span* span, Knot&& knot) const {
+                                Scratch& s, Scratch::Span* span, Knot&& knot) const {
   const hair::StraightTexel& tx = in_.texels->texels[box.texel];
   hair::TexelClip c;
-  const bool from_eye = !eye_faces_.empty() && org == eye_;
-  if (!(from_eye ? hair::clip_texel(eye_faces_[box.texel], dir, box.t0, box.t1, &c)
-                 : hair::clip_texel(tx, org, dir, box.t0, box.t1, &c)))
+  if (!eye_faces_.empty() && org == eye_) {
+    // A camera ray: the samples of a pixel mostly cross a texel through the same faces,
+    // so the last one's are the hint.
+    uint8_t faces = s.faces_hint(box.texel);
+    const bool hit = hair::clip_texel(eye_faces_[box.texel], dir, box.t0, box.t1, &c, &faces);
+    s.set_faces_hint(box.texel, faces);
+    if (!hit) return false;
+  } else if (!hair::clip_texel(tx, org, dir, box.t0, box.t1, &c)) {
+    // Other rays clip in full: the light cache's start on their texel's boundary, where
+    // the hinted faces were not its ends for 1 in 60 of them.
     return false;
+  }
   span->texel = box.texel;
   span->t0 = c.t0, span->t1 = c.t1;
   span->ta = c.t0;
@@ -210,7 +218,7 @@ bool TexelIntegrator::march_texels(const accel::TexelInterval* iv, size_t count,
   size_t next = 0;  // the first candidate not yet tested
   float a = iv[0].t0;
   auto open = [&](const accel::TexelInterval& box, Span* sp) {
-    if (!open_span(box, org, dir, sp, knot)) return false;
+    if (!open_span(box, org, dir, s, sp, knot)) return false;
     sp->level = level_for(sp->texel, footprint0 + footprint_slope * sp->t0 * dir_len);
     return true;
   };
@@ -676,7 +684,7 @@ TexelIntegrator::Radiance TexelIntegrator::radiance(const Vec3& org, const Vec3&
       },
       [&](float t, float dl) {
         if (sigma > 0) {
-          double a = 1.0 - std::exp(-double(sigma) * dl);
+          const double a = 1.0 - double(std::exp(-sigma * dl));  // float exp: 6e-8 is plenty
           const Vec3 S = emitted / sigma;
           r.L += float(T * a) * S;
           T *= 1.0 - a;

@@ -6,6 +6,7 @@
 // "texels").
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <vector>
 
@@ -141,8 +142,27 @@ class TexelIntegrator {
     std::vector<Window> windows;
     std::vector<accel::TexelInterval> cone_boxes;
     bool windows_done = false;
-    /// Starts a new pixel: forgets its windows and shared knots.
+    /// Per texel: the faces the pixel's last exact clip of it crossed, a hint for the
+    /// next sample's clip (hair::clip_texel), stamped in the upper 24 bits with the
+    /// pixel's generation, so that a new pixel forgets them all at once: a pixel's
+    /// image depends on its own samples only, not on the order of the pixels.
+    std::vector<uint32_t> face_hints;
+    uint32_t hint_generation = 1;
+    uint8_t faces_hint(uint32_t k) const {
+      return k < face_hints.size() && face_hints[k] >> 8 == hint_generation
+                 ? uint8_t(face_hints[k] & 0xFF)
+                 : hair::kNoFaces;
+    }
+    void set_faces_hint(uint32_t k, uint8_t faces) {
+      if (k >= face_hints.size()) face_hints.resize(std::max<size_t>(k + 1, 2 * face_hints.size()));
+      face_hints[k] = hint_generation << 8 | faces;
+    }
+    /// Starts a new pixel: forgets its windows, shared knots and face hints.
     void new_pixel() {
+      if (++hint_generation == 1u << 24) {
+        std::fill(face_hints.begin(), face_hints.end(), 0u);
+        hint_generation = 1;
+      }
       shared.clear();
       windows.clear();
       cone_boxes.clear();
@@ -227,7 +247,7 @@ class TexelIntegrator {
                  float footprint0, float footprint_slope, Scratch& s, Knot&& knot, Visit&& visit,
                  StepEnd&& step_end) const;
   template <class Knot>
-  bool open_span(const accel::TexelInterval& box, const Vec3& org, const Vec3& dir,
+  bool open_span(const accel::TexelInterval& box, const Vec3& org, const Vec3& dir, Scratch& s,
                  Scratch::Span* span, Knot&& knot) const;
   template <class Knot>
   void advance_knot(Scratch::Span& span, const Vec3& org, const Vec3& dir, float t,

@@ -327,6 +327,56 @@ TEST(Texel, ClipFromPreparedFacesMatchesTheClipFromCorners) {
   }
 }
 
+TEST(Texel, ClipWithAFaceHintIsTheFullClip) {
+  // The camera's samples pass the faces a pixel's previous sample crossed as a hint;
+  // the clip then solves only those faces. For a ray that crosses the boundary twice,
+  // whatever the hint (right, stale from a neighbouring ray, or wrong), the result
+  // must be the full clip's, and the faces it hands back must be the hint for a ray
+  // through the same faces.
+  for (uint64_t seed = 1; seed <= 4; ++seed) {
+    hair::StraightTexel tx{0, 0, 1, twisted_corners(seed)};
+    const Vec3 eye(0.4f, -0.3f, 1.7f);
+    const hair::TexelFaces faces = hair::texel_faces(tx, eye);
+    Rng rng(seed, 9);
+    int hinted = 0, wrong = 0;
+    uint8_t previous = hair::kNoFaces;
+    for (int i = 0; i < 500; ++i) {
+      Vec3 target =
+          hair::texel_point(tx, Vec3(rng.uniform(), rng.uniform(), rng.uniform()) * 1.4f - 0.2f);
+      Vec3 dir = glm::normalize(target - eye);
+      hair::TexelClip full;
+      const bool hit = hair::clip_texel(faces, dir, 0, INFINITY, &full);
+      uint8_t own = hair::kNoFaces;
+      hair::TexelClip first;
+      ASSERT_EQ(hair::clip_texel(faces, dir, 0, INFINITY, &first, &own), hit);
+      if (!hit) {
+        EXPECT_EQ(own, hair::kNoFaces);
+        continue;
+      }
+      // More than two crossings (a root near an edge counts on both faces): no hint is
+      // left, and a hint from elsewhere may take a pair of them (see clip_texel).
+      if (own == hair::kNoFaces) continue;
+      // Its own faces, the previous ray's, and a wrong pair (the faces just after).
+      const uint8_t off = uint8_t(((own & 7) + 1) % 6 | ((own >> 3 & 7) + 1) % 6 << 3);
+      for (uint8_t hint : {own, previous, off}) {
+        uint8_t f = hint;
+        hair::TexelClip c;
+        ASSERT_TRUE(hair::clip_texel(faces, dir, 0, INFINITY, &c, &f));
+        EXPECT_NEAR(c.t0, full.t0, 1e-5f);
+        EXPECT_NEAR(c.t1, full.t1, 1e-5f);
+        EXPECT_LT(glm::length(c.uvs0 - full.uvs0), 1e-4f);
+        EXPECT_LT(glm::length(c.uvs1 - full.uvs1), 1e-4f);
+        EXPECT_EQ(f, own);
+      }
+      ++hinted;
+      wrong += off != own;
+      previous = own;
+    }
+    EXPECT_GT(hinted, 200);
+    EXPECT_GT(wrong, 200);
+  }
+}
+
 TEST(Texel, WindowedGatherIsTheFirstEntryAndTheGatherAfterIt) {
   // gather_window finds the first entry and the window after it in one traversal, by
   // cutting the ray as nearer entries turn up; it must equal the whole ray's gather

@@ -50,6 +50,14 @@ inline Vec3 kajiya_kay_spread(const scene::KajiyaKay& m, const Vec3& t, float sp
   return 0.25f * sum;
 }
 
+/// Knots (exact inverse maps, and the shading there) along a span are this many texel
+/// widths apart; (u, v, s) is interpolated linearly between them. Measured on the
+/// default scene at 1024^2, 16 spp: 2 widths instead of 1 renders the texels 5-7% faster
+/// with the same faithfulness to the strands (10 and 11 tiles over 0.03 on the default
+/// and long scenes, against 11 and 11; worst tiles 0.060 and 0.068 either way), an
+/// image RMSE of 0.0008 between the two; half a width changes neither.
+constexpr float kKnotSpacing = 2.0f;
+
 /// The inverse map at p, warm-started from `guess`, clamped into the texel. A point
 /// on the ray inside the exact clip is inside the texel, so a failure to converge
 /// (rare, at a degenerate corner) keeps the guess.
@@ -157,8 +165,8 @@ bool TexelIntegrator::open_span(const accel::TexelInterval& box, const Vec3& org
   span->t0 = c.t0, span->t1 = c.t1;
   span->ta = c.t0;
   span->ua = c.exact0 ? c.uvs0 : locate(tx, org + c.t0 * dir, Vec3(0.5f));
-  // The first knot: the far end if the span is short, else one texel width in.
-  const float width = in_.texels->width[box.texel] / glm::length(dir);
+  // The first knot: the far end if the span is short, else kKnotSpacing texel widths in.
+  const float width = kKnotSpacing * in_.texels->width[box.texel] / glm::length(dir);
   if (c.t1 - c.t0 <= 1.5f * width) {
     span->tb = c.t1;
     span->ub = c.exact1 ? c.uvs1 : locate(tx, org + c.t1 * dir, span->ua);
@@ -176,7 +184,7 @@ template <class Knot>
 void TexelIntegrator::advance_knot(Scratch::Span& s, const Vec3& org, const Vec3& dir, float t,
                                    Knot&& knot) const {
   const hair::StraightTexel& tx = in_.texels->texels[s.texel];
-  const float width = in_.texels->width[s.texel] / glm::length(dir);
+  const float width = kKnotSpacing * in_.texels->width[s.texel] / glm::length(dir);
   while (t > s.tb && s.tb < s.t1) {
     const Vec3 slope = (s.ub - s.ua) / std::max(s.tb - s.ta, 1e-30f);
     s.ta = s.tb, s.ua = s.ub, s.fa = s.fb, s.Sa = s.Sb;
@@ -192,8 +200,8 @@ void TexelIntegrator::advance_knot(Scratch::Span& s, const Vec3& org, const Vec3
 /// stretch, or false if it misses. A candidate is tested only when the march reaches its
 /// entry, and a texel is clipped exactly only when the march reaches its own stretch, so
 /// texels behind an opaque layer cost nothing. The clip gives the texel coordinates of
-/// the span's ends; in between they are interpolated linearly between knots at most a
-/// texel width apart (an exact inverse map at each knot): a straight texel's map is
+/// the span's ends; in between they are interpolated linearly between knots at most
+/// kKnotSpacing texel widths apart (an exact inverse map at each knot): a straight texel's map is
 /// close to affine. What varies smoothly (the fibre tangent, the extinction scale and
 /// the shading) is evaluated at the knots by `knot(texel, uvs, t, &f, &S)` and
 /// interpolated; the density map, which varies cell by cell, is read at every step.

@@ -299,30 +299,40 @@ TEST(Texel, DensityMapsKeepEveryHairAndLevelsKeepTheMean) {
   }
 }
 
+/// 500 rays from one eye aimed at and around twisted texel `seed` (random stream
+/// `stream`): f(tx, faces prepared for the eye, eye, unit direction) for each.
+template <class F>
+void rays_at_twisted_texel(uint64_t seed, uint64_t stream, F&& f) {
+  hair::StraightTexel tx{0, 0, 1, twisted_corners(seed)};
+  const Vec3 eye(0.4f, -0.3f, 1.7f);
+  const hair::TexelFaces faces = hair::texel_faces(tx, eye);
+  Rng rng(seed, stream);
+  for (int i = 0; i < 500; ++i) {
+    Vec3 target =
+        hair::texel_point(tx, Vec3(rng.uniform(), rng.uniform(), rng.uniform()) * 1.4f - 0.2f);
+    f(tx, faces, eye, glm::normalize(target - eye));
+  }
+}
+
 TEST(Texel, ClipFromPreparedFacesMatchesTheClipFromCorners) {
   // The camera's clips use faces prepared once for the eye; they must give the same
   // interval and end coordinates as the clip from the corners, for any direction.
   for (uint64_t seed = 1; seed <= 4; ++seed) {
-    hair::StraightTexel tx{0, 0, 1, twisted_corners(seed)};
-    const Vec3 eye(0.4f, -0.3f, 1.7f);
-    const hair::TexelFaces faces = hair::texel_faces(tx, eye);
-    Rng rng(seed, 5);
     int hits = 0;
-    for (int i = 0; i < 500; ++i) {
-      Vec3 target =
-          hair::texel_point(tx, Vec3(rng.uniform(), rng.uniform(), rng.uniform()) * 1.4f - 0.2f);
-      Vec3 dir = glm::normalize(target - eye);
-      hair::TexelClip a, b;
-      const bool ha = hair::clip_texel(tx, eye, dir, 0, INFINITY, &a);
-      const bool hb = hair::clip_texel(faces, dir, 0, INFINITY, &b);
-      ASSERT_EQ(ha, hb);
-      if (!ha) continue;
-      ++hits;
-      EXPECT_NEAR(a.t0, b.t0, 1e-5f);
-      EXPECT_NEAR(a.t1, b.t1, 1e-5f);
-      EXPECT_LT(glm::length(a.uvs0 - b.uvs0), 1e-4f);
-      EXPECT_LT(glm::length(a.uvs1 - b.uvs1), 1e-4f);
-    }
+    rays_at_twisted_texel(seed, 5,
+                          [&](const hair::StraightTexel& tx, const hair::TexelFaces& faces,
+                              const Vec3& eye, const Vec3& dir) {
+                            hair::TexelClip a, b;
+                            const bool ha = hair::clip_texel(tx, eye, dir, 0, INFINITY, &a);
+                            const bool hb = hair::clip_texel(faces, dir, 0, INFINITY, &b);
+                            ASSERT_EQ(ha, hb);
+                            if (!ha) return;
+                            ++hits;
+                            EXPECT_NEAR(a.t0, b.t0, 1e-5f);
+                            EXPECT_NEAR(a.t1, b.t1, 1e-5f);
+                            EXPECT_LT(glm::length(a.uvs0 - b.uvs0), 1e-4f);
+                            EXPECT_LT(glm::length(a.uvs1 - b.uvs1), 1e-4f);
+                          });
     EXPECT_GT(hits, 200);  // the rays aim at and around the texel: most cross it
   }
 }
@@ -334,44 +344,42 @@ TEST(Texel, ClipWithAFaceHintIsTheFullClip) {
   // must be the full clip's, and the faces it hands back must be the hint for a ray
   // through the same faces.
   for (uint64_t seed = 1; seed <= 4; ++seed) {
-    hair::StraightTexel tx{0, 0, 1, twisted_corners(seed)};
-    const Vec3 eye(0.4f, -0.3f, 1.7f);
-    const hair::TexelFaces faces = hair::texel_faces(tx, eye);
-    Rng rng(seed, 9);
     int hinted = 0, wrong = 0;
     uint8_t previous = hair::kNoFaces;
-    for (int i = 0; i < 500; ++i) {
-      Vec3 target =
-          hair::texel_point(tx, Vec3(rng.uniform(), rng.uniform(), rng.uniform()) * 1.4f - 0.2f);
-      Vec3 dir = glm::normalize(target - eye);
-      hair::TexelClip full;
-      const bool hit = hair::clip_texel(faces, dir, 0, INFINITY, &full);
-      uint8_t own = hair::kNoFaces;
-      hair::TexelClip first;
-      ASSERT_EQ(hair::clip_texel(faces, dir, 0, INFINITY, &first, &own), hit);
-      if (!hit) {
-        EXPECT_EQ(own, hair::kNoFaces);
-        continue;
-      }
-      // More than two crossings (a root near an edge counts on both faces): no hint is
-      // left, and a hint from elsewhere may take a pair of them (see clip_texel).
-      if (own == hair::kNoFaces) continue;
-      // Its own faces, the previous ray's, and a wrong pair (the faces just after).
-      const uint8_t off = uint8_t(((own & 7) + 1) % 6 | ((own >> 3 & 7) + 1) % 6 << 3);
-      for (uint8_t hint : {own, previous, off}) {
-        uint8_t f = hint;
-        hair::TexelClip c;
-        ASSERT_TRUE(hair::clip_texel(faces, dir, 0, INFINITY, &c, &f));
-        EXPECT_NEAR(c.t0, full.t0, 1e-5f);
-        EXPECT_NEAR(c.t1, full.t1, 1e-5f);
-        EXPECT_LT(glm::length(c.uvs0 - full.uvs0), 1e-4f);
-        EXPECT_LT(glm::length(c.uvs1 - full.uvs1), 1e-4f);
-        EXPECT_EQ(f, own);
-      }
-      ++hinted;
-      wrong += off != own;
-      previous = own;
-    }
+    rays_at_twisted_texel(seed, 9,
+                          [&](const hair::StraightTexel&, const hair::TexelFaces& faces,
+                              const Vec3&, const Vec3& dir) {
+                            hair::TexelClip full;
+                            const bool hit = hair::clip_texel(faces, dir, 0, INFINITY, &full);
+                            uint8_t own = hair::kNoFaces;
+                            hair::TexelClip first;
+                            ASSERT_EQ(hair::clip_texel(faces, dir, 0, INFINITY, &first, &own), hit);
+                            if (!hit) {
+                              EXPECT_EQ(own, hair::kNoFaces);
+                              return;
+                            }
+                            // More than two crossings (a root near an edge counts on both faces):
+                            // no hint is left, and a hint from elsewhere may take a pair of them
+                            // (see clip_texel).
+                            if (own == hair::kNoFaces) return;
+                            // Its own faces, the previous ray's, and a wrong pair (the faces just
+                            // after).
+                            const uint8_t off =
+                                uint8_t(((own & 7) + 1) % 6 | ((own >> 3 & 7) + 1) % 6 << 3);
+                            for (uint8_t hint : {own, previous, off}) {
+                              uint8_t f = hint;
+                              hair::TexelClip c;
+                              ASSERT_TRUE(hair::clip_texel(faces, dir, 0, INFINITY, &c, &f));
+                              EXPECT_NEAR(c.t0, full.t0, 1e-5f);
+                              EXPECT_NEAR(c.t1, full.t1, 1e-5f);
+                              EXPECT_LT(glm::length(c.uvs0 - full.uvs0), 1e-4f);
+                              EXPECT_LT(glm::length(c.uvs1 - full.uvs1), 1e-4f);
+                              EXPECT_EQ(f, own);
+                            }
+                            ++hinted;
+                            wrong += off != own;
+                            previous = own;
+                          });
     EXPECT_GT(hinted, 200);
     EXPECT_GT(wrong, 200);
   }

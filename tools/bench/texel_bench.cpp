@@ -5,8 +5,9 @@
 // strands with fibre shadows, strands with texel shadows (render.shadows "texels"),
 // and texels (and, for the shadows' share of the render, the strands unshadowed). Per
 // configuration: modeling, prep (curve BVH; texel set, BVHs and the light cache), render, total
-// (prep + render; medians of `runs`), and the process's peak resident memory while it ran (VmHWM,
-// reset before each configuration; it includes the model, whose strands grow with the count), and
+// (prep + render; medians of `runs`, the configurations' runs interleaved, and each ratio the
+// median of the runs' own ratios), and the process's peak resident memory while it ran (VmHWM,
+// reset before each render; it includes the model, whose strands grow with the count), and
 // the renderer's own geometry (still::Result::geometry_bytes: arrays and Embree's BVH memory).
 // Then, at 1x: the tile-wise faithfulness of texels and of texel-shadowed strands to
 // fibre-shadowed strands (Gaussian blur of 6 px, 32 x 32 tiles, mean absolute RGB
@@ -63,24 +64,42 @@ void reset_peak_rss() {
 
 struct Timing {
   double prep = 0, render = 0, total = 0, peak_mb = 0, geometry_mb = 0;
+  std::vector<double> renders, totals;  ///< per run, in run order
   Image image;
 };
 
-Timing time_config(const scene::Scene& sc, const scene::Model& m, accel::Device& device, int runs) {
-  reset_peak_rss();
-  std::vector<double> prep, render, total;
-  Timing t;
-  for (int r = 0; r < runs; ++r) {
-    still::Result res = still::render(sc, m, device, false);
-    prep.push_back(res.prepare_seconds);
-    render.push_back(res.render_seconds);
-    total.push_back(res.prepare_seconds + res.render_seconds);
-    t.geometry_mb = double(res.geometry_bytes) / 1048576.0;
-    if (r + 1 == runs) t.image = std::move(res.image);
+/// Times the configurations `runs` times each, interleaved (run 1 of every
+/// configuration, then run 2, ...), so that a drift in the machine's speed falls on all
+/// of them alike; the ratios below are taken run by run. Peak memory is reset before
+/// each render; a configuration's figure is its largest.
+std::vector<Timing> time_configs(const std::vector<scene::Scene>& scenes, const scene::Model& m,
+                                 accel::Device& device, int runs) {
+  std::vector<Timing> t(scenes.size());
+  std::vector<std::vector<double>> prep(scenes.size());
+  for (int r = 0; r < runs; ++r)
+    for (size_t c = 0; c < scenes.size(); ++c) {
+      reset_peak_rss();
+      still::Result res = still::render(scenes[c], m, device, false);
+      t[c].peak_mb = std::max(t[c].peak_mb, peak_rss_mb());
+      prep[c].push_back(res.prepare_seconds);
+      t[c].renders.push_back(res.render_seconds);
+      t[c].totals.push_back(res.prepare_seconds + res.render_seconds);
+      t[c].geometry_mb = double(res.geometry_bytes) / 1048576.0;
+      if (r + 1 == runs) t[c].image = std::move(res.image);
+    }
+  for (size_t c = 0; c < scenes.size(); ++c) {
+    t[c].prep = bench::median(prep[c]);
+    t[c].render = bench::median(t[c].renders);
+    t[c].total = bench::median(t[c].totals);
   }
-  t.prep = bench::median(prep), t.render = bench::median(render), t.total = bench::median(total);
-  t.peak_mb = peak_rss_mb();
   return t;
+}
+
+/// The median over runs of a[r] / b[r]: each run's pair was timed back to back.
+double paired_ratio(const std::vector<double>& a, const std::vector<double>& b) {
+  std::vector<double> q;
+  for (size_t r = 0; r < std::min(a.size(), b.size()); ++r) q.push_back(a[r] / b[r]);
+  return bench::median(q);
 }
 
 void faithfulness(const char* label, const scene::Scene& base, accel::Device& device,
@@ -175,8 +194,8 @@ int main(int argc, char** argv) {
   base.render.width = base.render.height = args.size;
   base.render.spp = args.spp;
   accel::Device device(base.render.threads);
-  std::printf("scene: %s, %dx%d, %d spp, median of %d runs per figure\n", base.source.c_str(),
-              args.size, args.size, args.spp, args.runs);
+  std::printf("scene: %s, %dx%d, %d spp, median of %d runs per figure (interleaved)\n",
+              base.source.c_str(), args.size, args.size, args.spp, args.runs);
   std::printf("%5s %8s %7s | %-24s %8s %8s %8s %8s %8s\n", "hairs", "count", "model s", "mode",
               "prep s", "render s", "total s", "peak MB", "geom MB");
   std::vector<std::vector<Timing>> all;
@@ -184,37 +203,31 @@ int main(int argc, char** argv) {
     scene::Scene sc = base;
     sc.hair.count = base.hair.count * scale;
     scene::Model m = scene::build_model(sc, device);
-    std::vector<Timing> row;
-    for (const Config& c : kConfigs) {
-      row.push_back(time_config(configured(sc, c), m, device, args.runs));
-      const Timing& t = row.back();
+    std::vector<scene::Scene> scenes;
+    for (const Config& c : kConfigs) scenes.push_back(configured(sc, c));
+    // The same strands unshadowed: what the camera rays cost, for the shadows' share.
+    scenes.push_back(configured(sc, kConfigs[0]));
+    scenes.back().render.shadows = false;
+    std::vector<Timing> row = time_configs(scenes, m, device, args.runs);
+    for (size_t c = 0; c < row.size(); ++c) {
+      const Timing& t = row[c];
       std::printf("%4dx %8zu %7.3f | %-24s %8.3f %8.3f %8.3f %8.0f %8.1f\n", scale,
-                  m.strands.size(), m.total_seconds(), c.name, t.prep, t.render, t.total, t.peak_mb,
-                  t.geometry_mb);
-      std::fflush(stdout);
+                  m.strands.size(), m.total_seconds(),
+                  c < 3 ? kConfigs[c].name : "strands, no shadows", t.prep, t.render, t.total,
+                  t.peak_mb, t.geometry_mb);
     }
-    {
-      // The same strands unshadowed: what the camera rays cost, for the shadows' share.
-      scene::Scene bare = configured(sc, kConfigs[0]);
-      bare.render.shadows = false;
-      row.push_back(time_config(bare, m, device, args.runs));
-      const Timing& t = row.back();
-      std::printf("%4dx %8zu %7.3f | %-24s %8.3f %8.3f %8.3f %8.0f %8.1f\n", scale,
-                  m.strands.size(), m.total_seconds(), "strands, no shadows", t.prep, t.render,
-                  t.total, t.peak_mb, t.geometry_mb);
-      std::fflush(stdout);
-    }
+    std::fflush(stdout);
     all.push_back(std::move(row));
   }
-  std::printf("\nratios (targets in parentheses)\n");
+  std::printf("\nratios (targets in parentheses; the median of the runs' own ratios)\n");
   const auto& first = all.front();
   const auto& last = all.back();
   std::printf("  %dx: texel render / strand render           %.3f  (<= 1)\n", scales.front(),
-              first[2].render / first[0].render);
+              paired_ratio(first[2].renders, first[0].renders));
   std::printf("  %dx: texel-shadowed / fibre-shadowed render  %.3f  (<= 0.6)\n", scales.front(),
-              first[1].render / first[0].render);
+              paired_ratio(first[1].renders, first[0].renders));
   std::printf("  %dx: texel total / strand total             %.3f  (<= 0.2)\n", scales.back(),
-              last[2].total / last[0].total);
+              paired_ratio(last[2].totals, last[0].totals));
   std::printf("  %dx / %dx render: strands %.2f, texel-shadowed strands %.2f, texels %.2f\n",
               scales.back(), scales.front(), last[0].render / first[0].render,
               last[1].render / first[1].render, last[2].render / first[2].render);

@@ -149,16 +149,15 @@ bool TexelIntegrator::open_span(const accel::TexelInterval& box, const Vec3& org
                                 Scratch& s, Scratch::Span* span, Knot&& knot) const {
   const hair::StraightTexel& tx = in_.texels->texels[box.texel];
   hair::TexelClip c;
+  // A camera ray: the samples of a pixel mostly cross a texel through the same faces,
+  // so the last one's are the hint. Other rays clip in full: the light cache's start on
+  // their texel's boundary, where the hinted faces were not the ends for 1 in 60.
   if (!eye_faces_.empty() && org == eye_) {
-    // A camera ray: the samples of a pixel mostly cross a texel through the same faces,
-    // so the last one's are the hint.
     uint8_t faces = s.faces_hint(box.texel);
     const bool hit = hair::clip_texel(eye_faces_[box.texel], dir, box.t0, box.t1, &c, &faces);
     s.set_faces_hint(box.texel, faces);
     if (!hit) return false;
   } else if (!hair::clip_texel(tx, org, dir, box.t0, box.t1, &c)) {
-    // Other rays clip in full: the light cache's start on their texel's boundary, where
-    // the hinted faces were not its ends for 1 in 60 of them.
     return false;
   }
   span->texel = box.texel;

@@ -288,9 +288,10 @@ bool clip_texel(const TexelFaces& tf, const Vec3& dir, float tnear, float tfar, 
   Root roots[12];
   int face_of[12];
   int n = 0;
+  int hinted[2] = {-1, -1};  // faces already solved
   if (faces && *faces != kNoFaces) {
     // The hinted faces only: a ray of the same pixel most often crosses the same two.
-    const int hinted[2] = {*faces & 7, *faces >> 3 & 7};
+    hinted[0] = *faces & 7, hinted[1] = *faces >> 3 & 7;
     for (int i = 0; i < (hinted[0] == hinted[1] ? 1 : 2); ++i) {
       const int f = hinted[i];
       float a, b, c;
@@ -300,12 +301,13 @@ bool clip_texel(const TexelFaces& tf, const Vec3& dir, float tnear, float tfar, 
       for (int j = before; j < n; ++j) face_of[j] = f;
     }
     if (n == 2) return clip_from_roots(roots, face_of, n, tnear, tfar, out, faces);
-    n = 0;
   }
-  // The six faces' quadratics at once (laid out for the compiler to vectorize).
+  // The six faces' quadratics at once (laid out for the compiler to vectorize); the
+  // hinted faces' roots are in already.
   float qa[6], qb[6], qc[6];
   for (size_t f = 0; f < 6; ++f) face_quadratic(tf, dir, f, &qa[f], &qb[f], &qc[f]);
   for (int f = 0; f < 6; ++f) {
+    if (f == hinted[0] || f == hinted[1]) continue;
     const int before = n;
     face_roots(tf, f, dir, qa[f], qb[f], qc[f], roots, &n);
     for (int i = before; i < n; ++i) face_of[i] = f;

@@ -587,9 +587,9 @@ int cmd_info(const std::string& path, bool timing) {
   std::printf("hairs           %zu%s\n", model.strands.size(),
               sc.hair_file.path.empty() ? "" : " (from the hair file)");
   std::printf("curve segments  %zu\n", model.strands.segments());
-  std::printf("straight texels %zu (render.texel.tolerance %g)\n",
-              hair::straight_texels(model.styled, sc.render.texel.tolerance).size(),
-              sc.render.texel.tolerance);
+  std::printf("straight texels %zu (render.texel.tolerance %g, tip_tolerance %g)\n",
+              hair::straight_texels(model.styled, model.strands, scene::texel_params(sc)).size(),
+              sc.render.texel.tolerance, sc.render.texel.tip_tolerance);
   if (timing) {
     std::printf("modeling time   %.3f s\n", model.total_seconds());
     for (const style::PhaseTime& p : model.phases)
@@ -624,7 +624,7 @@ int cmd_export(const std::string& path, const std::string& out, int samples) {
     hair::write_volumes_obj(out, model.styled, samples);
     std::printf("wrote %s: %zu curly volumes\n", out.c_str(), model.styled.volumes.size());
   } else if (format == hair::Format::texels_obj) {
-    auto texels = hair::straight_texels(model.styled, sc.render.texel.tolerance);
+    auto texels = hair::straight_texels(model.styled, model.strands, scene::texel_params(sc));
     hair::write_texels_obj(out, texels);
     std::printf("wrote %s: %zu straight texels from %zu volumes\n", out.c_str(), texels.size(),
                 model.styled.volumes.size());

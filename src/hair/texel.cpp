@@ -41,6 +41,26 @@ Vec3 uvs_on_face(int f, float pu, float pv) {
   }
 }
 
+/// The crossing of the line with face f's ruling at patch parameter u (found by
+/// face_roots or face_us): appended to roots if it lies on the face.
+inline void ruling_root(const TexelFaces& tf, int f, const Vec3& dir, float u, Root* roots,
+                        int* count) {
+  const Vec3 &p00 = tf.rel[size_t(kFaces[f][0])], &p10 = tf.rel[size_t(kFaces[f][1])],
+             &p11 = tf.rel[size_t(kFaces[f][2])], &p01 = tf.rel[size_t(kFaces[f][3])];
+  const Vec3 e10 = p10 - p00, e00 = p01 - p00, de = (p11 - p10) - e00;
+  const float eps = 1e-5f;
+  // The ruling at u, pa + v pb, meets the line where pa + v pb is parallel to dir.
+  const Vec3 pa = p00 + u * e10, pb = e00 + u * de;
+  const Vec3 n = glm::cross(dir, pb);
+  const float det = glm::dot(n, n);
+  if (det == 0) return;
+  const float inv = 1.0f / det;
+  const float t = glm::dot(glm::cross(pa, pb), n) * inv;
+  const float v = glm::dot(glm::cross(pa, dir), n) * inv;
+  if (v < -eps || v > 1 + eps) return;
+  roots[(*count)++] = {t, std::clamp(u, 0.0f, 1.0f), std::clamp(v, 0.0f, 1.0f)};
+}
+
 /// Ray against face f (Reshetov 2019, "Cool patches"), on the whole line (any sign of
 /// t), given the face's quadratic a + b u + c u^2 for this direction (see TexelFaces).
 /// Appends the hits.
@@ -59,30 +79,56 @@ void face_roots(const TexelFaces& tf, int f, const Vec3& dir, float a, float b, 
     us[nu++] = q / c;
     if (q != 0) us[nu++] = a / q;
   }
-  const Vec3 &p00 = tf.rel[size_t(kFaces[f][0])], &p10 = tf.rel[size_t(kFaces[f][1])],
-             &p11 = tf.rel[size_t(kFaces[f][2])], &p01 = tf.rel[size_t(kFaces[f][3])];
-  const Vec3 e10 = p10 - p00, e00 = p01 - p00, de = (p11 - p10) - e00;
   const float eps = 1e-5f;
-  for (int k = 0; k < nu; ++k) {
-    const float u = us[k];
-    if (u < -eps || u > 1 + eps) continue;
-    // The ruling at u, pa + v pb, meets the line where pa + v pb is parallel to dir.
-    const Vec3 pa = p00 + u * e10, pb = e00 + u * de;
-    const Vec3 n = glm::cross(dir, pb);
-    const float det = glm::dot(n, n);
-    if (det == 0) continue;
-    const float inv = 1.0f / det;
-    const float t = glm::dot(glm::cross(pa, pb), n) * inv;
-    const float v = glm::dot(glm::cross(pa, dir), n) * inv;
-    if (v < -eps || v > 1 + eps) continue;
-    roots[(*count)++] = {t, std::clamp(u, 0.0f, 1.0f), std::clamp(v, 0.0f, 1.0f)};
+  for (int k = 0; k < nu; ++k)
+    if (us[k] >= -eps && us[k] <= 1 + eps) ruling_root(tf, f, dir, us[k], roots, count);
+}
+
+/// face_roots' u roots for all six faces at once, branch-free so that the compiler
+/// vectorizes it: the same values, each NaN where face_roots has no such root.
+inline void face_us(const float* qa, const float* qb, const float* qc, float* u0, float* u1) {
+  for (int f = 0; f < 8; ++f) {
+    const float a = qa[f], b = qb[f], c = qc[f];
+    const float scale = std::fabs(a) + std::fabs(b) + std::fabs(c);
+    const bool linear = std::fabs(c) <= 1e-6f * scale;
+    const float disc = b * b - 4 * a * c;
+    const float q = -0.5f * (b + std::copysign(std::sqrt(std::max(disc, 0.0f)), b));
+    const float r0 = linear ? -a / b : q / c, r1 = a / q;
+    const bool some = scale != 0;
+    u0[f] = some && (linear ? b != 0 : disc >= 0) ? r0 : NAN;
+    u1[f] = some && !linear && disc >= 0 && q != 0 ? r1 : NAN;
   }
 }
 
-}  // namespace
+/// Where a volume's hairs end: t from its shortest hair's end to its longest's
+/// (empty, lo > hi, for a volume without hairs).
+struct TipRange {
+  float lo = 1, hi = 0;
+};
+
+std::vector<TipRange> tip_ranges(const Strands& strands, size_t volumes) {
+  std::vector<TipRange> tips(volumes);
+  for (size_t h = 0; h < strands.size(); ++h) {
+    const uint32_t v = strands.volume[h];
+    if (v >= volumes) continue;
+    const float end = h < strands.t_end.size() ? strands.t_end[h] : 1.0f;
+    tips[v].lo = std::min(tips[v].lo, end), tips[v].hi = std::max(tips[v].hi, end);
+  }
+  return tips;
+}
+
+/// The volumes the texels are cut from: curled strands need them widened (straight
+/// strands of the same style, as a test may make, keep the volumes as they are).
+std::vector<CurlyVolume> volumes_for(const style::Styled& styled, const Strands& strands) {
+  return strands.curled.empty() ? styled.volumes : texel_volumes(styled);
+}
 
 std::vector<StraightTexel> straight_texels_of(const std::vector<CurlyVolume>& volumes,
-                                              float tolerance);
+                                              float tolerance,
+                                              const std::vector<TipRange>& tips = {},
+                                              float tip_tolerance = 0);
+
+}  // namespace
 
 std::vector<float> texel_inflation(const style::Styled& st) {
   constexpr float kMaxWidening = 3.0f;
@@ -132,11 +178,22 @@ std::vector<StraightTexel> straight_texels(const style::Styled& styled, float to
   return straight_texels_of(texel_volumes(styled), tolerance);
 }
 
+std::vector<StraightTexel> straight_texels(const style::Styled& styled, const Strands& strands,
+                                           const TexelParams& params) {
+  const std::vector<CurlyVolume> volumes = volumes_for(styled, strands);
+  return straight_texels_of(volumes, params.tolerance, tip_ranges(strands, volumes.size()),
+                            params.tip_tolerance);
+}
+
+namespace {
+
 std::vector<StraightTexel> straight_texels_of(const std::vector<CurlyVolume>& volumes,
-                                              float tolerance) {
+                                              float tolerance, const std::vector<TipRange>& tips,
+                                              float tip_tolerance) {
   std::vector<StraightTexel> out;
   for (size_t v = 0; v < volumes.size(); ++v) {
     const CurlyVolume& vol = volumes[v];
+    const TipRange tip = v < tips.size() ? tips[v] : TipRange{};
     auto corners_at = [&](float t) {
       std::array<Vec3, 4> c;
       for (int e = 0; e < 4; ++e) c[e] = vol.edge[e].eval(t);
@@ -159,7 +216,12 @@ std::vector<StraightTexel> straight_texels_of(const std::vector<CurlyVolume>& vo
           Vec3 straight = glm::mix(a[e], b[e], s), curved = vol.edge[e].eval(t0 + s * (t1 - t0));
           dev = std::max(dev, glm::length(curved - straight));
         }
-      if (dev <= tolerance * std::max(size, 1e-6f) || t1 - t0 < 1.0f / 4096) {
+      // A piece that holds hair ends is cut finer: there the fibres thin out and end,
+      // and density on a chord that strays from their arc misplaces the fringe's edge
+      // and its shadow (docs/TEXELS.md, "Where hairs end").
+      const bool tips_here = t1 > tip.lo && t0 < tip.hi;
+      const float tol = tips_here ? tip_tolerance : tolerance;
+      if (dev <= tol * std::max(size, 1e-6f) || t1 - t0 < 1.0f / 4096) {
         pieces.push_back({t0, t1});
       } else {
         float m = 0.5f * (t0 + t1);
@@ -179,6 +241,8 @@ std::vector<StraightTexel> straight_texels_of(const std::vector<CurlyVolume>& vo
   }
   return out;
 }
+
+}  // namespace
 
 Vec3 texel_point(const StraightTexel& tx, const Vec3& p) {
   return glm::mix(quad(&tx.corners[0], p.x, p.y), quad(&tx.corners[4], p.x, p.y), p.z);
@@ -304,12 +368,16 @@ bool clip_texel(const TexelFaces& tf, const Vec3& dir, float tnear, float tfar, 
   }
   // The six faces' quadratics at once (laid out for the compiler to vectorize); the
   // hinted faces' roots are in already.
-  float qa[6], qb[6], qc[6];
+  float qa[8], qb[8], qc[8], u0[8], u1[8];
   for (size_t f = 0; f < 6; ++f) face_quadratic(tf, dir, f, &qa[f], &qb[f], &qc[f]);
+  qa[6] = qa[7] = qb[6] = qb[7] = qc[6] = qc[7] = 0;  // padding: no roots
+  face_us(qa, qb, qc, u0, u1);
+  const float eps = 1e-5f;
   for (int f = 0; f < 6; ++f) {
     if (f == hinted[0] || f == hinted[1]) continue;
     const int before = n;
-    face_roots(tf, f, dir, qa[f], qb[f], qc[f], roots, &n);
+    if (u0[f] >= -eps && u0[f] <= 1 + eps) ruling_root(tf, f, dir, u0[f], roots, &n);
+    if (u1[f] >= -eps && u1[f] <= 1 + eps) ruling_root(tf, f, dir, u1[f], roots, &n);
     for (int i = before; i < n; ++i) face_of[i] = f;
   }
   if (n < 2) {
@@ -501,10 +569,9 @@ std::array<Vec4, 6> texel_hull(const StraightTexel& tx) {
 TexelSet make_texel_set(const style::Styled& styled, const Strands& strands, const HairParams& hair,
                         const TexelParams& params) {
   TexelSet ts;
-  // Curled strands: the texels widened to hold them (straight strands of the same
-  // style, as a test may make, keep the volumes as they are).
-  ts.volumes = strands.curled.empty() ? styled.volumes : texel_volumes(styled);
-  ts.texels = straight_texels_of(ts.volumes, params.tolerance);
+  ts.volumes = volumes_for(styled, strands);
+  ts.texels = straight_texels_of(ts.volumes, params.tolerance,
+                                 tip_ranges(strands, ts.volumes.size()), params.tip_tolerance);
   if (!strands.curled.empty()) ts.inflation = texel_inflation(styled);
   ts.root_radius = hair.root_radius, ts.tip_radius = hair.tip_radius;
   ts.hairs = strands.size();

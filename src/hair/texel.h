@@ -35,8 +35,16 @@ std::vector<float> texel_inflation(const style::Styled& styled);
 /// 1/2 + k (u' - 1/2), 1/2 + k (v' - 1/2).
 std::vector<CurlyVolume> texel_volumes(const style::Styled& styled);
 /// Cuts every volume (texel_volumes) along t, adaptively, until each piece's four
-/// edges are straight within `tolerance` times its cross-section size.
+/// edges are straight within `tolerance` times its cross-section size (one tolerance
+/// everywhere: the cutting criterion alone).
 std::vector<StraightTexel> straight_texels(const style::Styled& styled, float tolerance = 0.1f);
+struct TexelParams;
+/// The texels the renderers draw (make_texel_set's): each volume cut as above at
+/// params.tolerance, and at params.tip_tolerance where its hairs end (the t range
+/// from its shortest hair's end to its longest's), so that the thin tips lie where
+/// the strands' do; the volumes are the strands' (widened where they curl).
+std::vector<StraightTexel> straight_texels(const style::Styled& styled, const Strands& strands,
+                                           const TexelParams& params);
 /// The trilinear map of a straight texel: (u, v, s) -> world, with s = 0 at t0 and 1 at t1.
 Vec3 texel_point(const StraightTexel& tx, const Vec3& uvs);
 /// Columns d/du, d/dv, d/ds of the trilinear map at uvs.
@@ -134,6 +142,8 @@ struct HairEnds {
 struct TexelParams {
   float tolerance = 0.1f;      ///< straightness, relative to the cross-section (METHOD §5)
   int density_resolution = 8;  ///< M of the density maps (rounded up to a power of two)
+  /// straightness where a volume's hairs end (straight_texels)
+  float tip_tolerance = 0.03f;
 };
 
 /// Every straight texel of a style with its density and lighting inputs.

@@ -133,4 +133,12 @@ Model build_model(const Scene& scene, accel::Device& device, Stage stage,
   return m;
 }
 
+hair::TexelParams texel_params(const Scene& scene) {
+  hair::TexelParams p;
+  p.tolerance = scene.render.texel.tolerance;
+  p.tip_tolerance = scene.render.texel.tip_tolerance;
+  p.density_resolution = scene.render.texel.density_resolution;
+  return p;
+}
+
 }  // namespace tressel::scene

@@ -5,6 +5,7 @@
 
 #include "accel/accel.h"
 #include "core/cancel.h"
+#include "hair/texel.h"
 #include "scene/scene.h"
 
 namespace tressel::scene {
@@ -32,6 +33,10 @@ enum class Stage { scalp, hair };
 /// With `cancel` given, checks it between the stages and throws Cancelled once it is set.
 Model build_model(const Scene& scene, accel::Device& device, Stage stage = Stage::hair,
                   const CancelFlag* cancel = nullptr);
+
+/// The scene's render.texel settings that make the texels (hair::make_texel_set,
+/// hair::straight_texels).
+hair::TexelParams texel_params(const Scene& scene);
 
 /// Resolves a path from the scene file against the scene's directory.
 std::string resolve_path(const Scene& scene, const std::string& path);

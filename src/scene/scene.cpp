@@ -211,8 +211,8 @@ const std::string& default_scene_json() {
     "exposure": 1.0,
     "curve_splits": "auto",
     "bounces": 0,
-    "texel": { "tolerance": 0.1, "density_resolution": 8, "steps": 4, "light_samples": 3,
-               "light_samples_along": 3 }
+    "texel": { "tolerance": 0.1, "tip_tolerance": 0.03, "density_resolution": 8, "steps": 4,
+               "light_samples": 3, "light_samples_along": 3 }
     // "pixel_bounds": [x0, x1, y0, y1] renders only that region (a tile; docs/FARM.md)
   },
   // "layers": "all", or a list of "diffuse", "specular", "ambient", "background",
@@ -594,6 +594,7 @@ void read_render(ReadContext& ctx, const json* j, RenderSettings& s) {
   }
   ObjectReader t(ctx, r.take("texel"), "/render/texel");
   t.number("tolerance", s.texel.tolerance, 0.0f, 10.0f, true);
+  t.number("tip_tolerance", s.texel.tip_tolerance, 0.0f, 10.0f, true);
   t.integer("density_resolution", s.texel.density_resolution, 1, 256);
   t.number("steps", s.texel.steps, 0.0f, 1024.0f, true);
   t.integer("light_samples", s.texel.light_samples, 1, 8);

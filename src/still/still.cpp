@@ -127,9 +127,7 @@ struct TexelStack {
   render::TexelIntegrator integrator;
   TexelStack(const scene::Scene& sc, const scene::Model& model, accel::Device& device,
              bool progress, bool camera_rays, const CancelFlag* cancel)
-      : texels(
-            hair::make_texel_set(model.styled, model.strands, sc.hair,
-                                 {sc.render.texel.tolerance, sc.render.texel.density_resolution})),
+      : texels(hair::make_texel_set(model.styled, model.strands, sc.hair, scene::texel_params(sc))),
         head(device, &model.head, nullptr, {}),
         scene(device, texels.bounds, &texels.hulls),
         camera(camera_rays
@@ -144,8 +142,9 @@ struct TexelStack {
   void add_stats(const scene::Scene& sc, Result& r) const {
     const scene::TexelSettings& t = sc.render.texel;
     const int m = texels.density.empty() ? 0 : texels.density[0].size;
-    r.stats.push_back({"straight texels", format("%zu (tolerance %g), %d x %d density maps",
-                                                 texels.size(), t.tolerance, m, m)});
+    r.stats.push_back(
+        {"straight texels", format("%zu (tolerance %g, %g where hairs end), %d x %d density maps",
+                                   texels.size(), t.tolerance, t.tip_tolerance, m, m)});
     r.stats.push_back(
         {"light cache", format("%.3f s (%d x %d x %d points per texel and shadowed light)",
                                integrator.cache_seconds(), t.light_samples, t.light_samples,

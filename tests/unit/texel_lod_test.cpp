@@ -82,8 +82,10 @@ TEST(TexelShadows, StrandsLitByTexelsMatchFibreShadows) {
 
 // The same criterion for both texel modes on the default scene (the short style on the
 // scan) and the long style (procedural head). Measured (256 x 256, 16 spp): default,
-// texel-lit strands 0 tiles over 0.03 (worst 0.030), texels 14 (worst 0.061); long hair,
-// texel-lit strands 0 (worst 0.027), texels 15 (worst 0.069; with the skin's shadow
+// texel-lit strands 0 tiles over 0.03 (worst 0.027), texels 8 (worst 0.047); long hair,
+// texel-lit strands 0 (worst 0.027), texels 11 (worst 0.059). Before the texels were cut
+// finer where hairs end (render.texel.tip_tolerance), texels were 14 (worst 0.061) and 15
+// (worst 0.069; with the skin's shadow
 // marched from each pixel's first sample rather than its centre, 16 and 18 tiles, worst
 // 0.046 and 0.059, but a pixel's value then depended on the spp). Before the light cache's
 // points moved onto the curly volumes, texel-lit strands were 2 (worst 0.047) and 0
@@ -93,8 +95,8 @@ TEST(TexelShadows, StrandsLitByTexelsMatchFibreShadows) {
 // earlier still, while the extinction came from the straight texel's cross-section, the
 // neck's worst was 0.242. Asserted per case, from those figures with a margin, so that
 // a regression in either texel mode fails: worst tile under 0.04 for texel-lit strands
-// (see above) and 0.075 for texels (the interpolated skin shadow fails it); at most 2
-// tiles over 0.03 for texel-lit strands and 3% for texels.
+// (see above) and 0.065 for texels (the uniform cut's 0.069 fails it); at most 2 tiles
+// over 0.03 for texel-lit strands and 2% for texels.
 TEST(TexelShadows, TilesAgreeWithFibreShadowedStrands) {
   const std::string long_hair = std::string(TRESSEL_SOURCE_DIR) + "/scenes/long_hair.json";
   for (const scene::Scene& base : {scene::default_scene(), scene::load_scene(long_hair)}) {
@@ -109,8 +111,8 @@ TEST(TexelShadows, TilesAgreeWithFibreShadowedStrands) {
       std::printf("%s, %s: %d of %d tiles over 0.03, worst %.4f (%+.4f) at (%d, %d)\n",
                   sc.source.c_str(), texels ? "texels" : "texel-lit strands", t.over, t.tiles,
                   t.worst, t.worst_signed, t.worst_x, t.worst_y);
-      EXPECT_LT(t.worst, texels ? 0.075 : 0.04) << sc.source;
-      EXPECT_LE(t.over, texels ? 3 * t.tiles / 100 : 2) << sc.source;
+      EXPECT_LT(t.worst, texels ? 0.065 : 0.04) << sc.source;
+      EXPECT_LE(t.over, texels ? 2 * t.tiles / 100 : 2) << sc.source;
     }
   }
 }

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
 
 #include "core/rng.h"
 #include "render/texels.h"
@@ -268,8 +269,8 @@ TEST(Texel, DensityMapsKeepEveryHairAndLevelsKeepTheMean) {
   scene::Scene sc = scene::default_scene();
   accel::Device device;
   scene::Model m = scene::build_model(sc, device);
-  hair::TexelSet ts = hair::make_texel_set(m.styled, m.strands, sc.hair, {0.1f, 8});
-  EXPECT_EQ(ts.size(), hair::straight_texels(m.styled).size());
+  hair::TexelSet ts = hair::make_texel_set(m.styled, m.strands, sc.hair, scene::texel_params(sc));
+  EXPECT_EQ(ts.size(), hair::straight_texels(m.styled, m.strands, scene::texel_params(sc)).size());
   EXPECT_EQ(ts.density.size(), m.styled.volumes.size());
   std::vector<size_t> per_volume(m.styled.volumes.size(), 0);
   for (uint32_t v : m.strands.volume) ++per_volume[v];
@@ -312,6 +313,59 @@ void rays_at_twisted_texel(uint64_t seed, uint64_t stream, F&& f) {
         hair::texel_point(tx, Vec3(rng.uniform(), rng.uniform(), rng.uniform()) * 1.4f - 0.2f);
     f(tx, faces, eye, glm::normalize(target - eye));
   }
+}
+
+// Where a volume's hairs end (from its shortest hair's end to its longest's) the
+// texels are straight within tip_tolerance, elsewhere within tolerance, measured as
+// the cut measures it (the edges' largest distance from their chords, over the
+// cross-section size); the cut refines the uniform one.
+TEST(Texel, HairEndsAreCutFinerThanTheRest) {
+  scene::Scene sc = scene::default_scene();
+  accel::Device device;
+  scene::Model m = scene::build_model(sc, device);
+  const hair::TexelParams p = scene::texel_params(sc);
+  ASSERT_LT(p.tip_tolerance, p.tolerance);
+  hair::TexelParams uniform = p;
+  uniform.tip_tolerance = p.tolerance;
+  const auto fine = hair::straight_texels(m.styled, m.strands, p);
+  const auto coarse = hair::straight_texels(m.styled, m.strands, uniform);
+  EXPECT_EQ(coarse.size(), hair::straight_texels(m.styled, p.tolerance).size());
+  EXPECT_GT(fine.size(), coarse.size());
+  std::vector<float> lo(m.styled.volumes.size(), 1.0f), hi(m.styled.volumes.size(), 0.0f);
+  for (size_t h = 0; h < m.strands.size(); ++h) {
+    const uint32_t v = m.strands.volume[h];
+    lo[v] = std::min(lo[v], m.strands.t_end[h]), hi[v] = std::max(hi[v], m.strands.t_end[h]);
+  }
+  auto straightness = [&](const hair::StraightTexel& tx) {
+    const CurlyVolume& vol = m.styled.volumes[tx.volume];
+    float dev = 0;
+    for (int e = 0; e < 4; ++e)
+      for (int k = 1; k < 8; ++k) {
+        const float s = k / 8.0f;
+        const Vec3 chord = glm::mix(tx.corners[size_t(e)], tx.corners[size_t(4 + e)], s);
+        dev =
+            std::max(dev, glm::length(vol.edge[size_t(e)].eval(glm::mix(tx.t0, tx.t1, s)) - chord));
+      }
+    const auto& c = tx.corners;
+    const float size = 0.25f * (glm::length(c[3] - c[0]) + glm::length(c[2] - c[1]) +
+                                glm::length(c[7] - c[4]) + glm::length(c[6] - c[5]));
+    return dev / std::max(size, 1e-6f);
+  };
+  // The fine cut refines the uniform one: each texel lies inside one of its texels.
+  std::map<uint32_t, std::vector<std::pair<float, float>>> uniform_cut;
+  for (const auto& tx : coarse) uniform_cut[tx.volume].push_back({tx.t0, tx.t1});
+  size_t at_ends = 0;
+  for (const auto& tx : fine) {
+    const bool ends = tx.t1 > lo[tx.volume] && tx.t0 < hi[tx.volume];
+    at_ends += ends;
+    bool inside = false;
+    for (auto [a, b] : uniform_cut[tx.volume]) inside = inside || (a <= tx.t0 && tx.t1 <= b);
+    EXPECT_TRUE(inside) << "volume " << tx.volume << " t " << tx.t0 << ".." << tx.t1;
+    if (tx.t1 - tx.t0 < 1.0f / 2048) continue;  // the cut's floor on a piece's length
+    EXPECT_LE(straightness(tx), (ends ? p.tip_tolerance : p.tolerance) * 1.0001f)
+        << "volume " << tx.volume << " t " << tx.t0 << ".." << tx.t1;
+  }
+  EXPECT_GT(at_ends, m.styled.volumes.size());  // every volume's hair ends somewhere
 }
 
 TEST(Texel, ClipFromPreparedFacesMatchesTheClipFromCorners) {

@@ -84,7 +84,7 @@ void face_roots(const TexelFaces& tf, int f, const Vec3& dir, float a, float b, 
     if (us[k] >= -eps && us[k] <= 1 + eps) ruling_root(tf, f, dir, us[k], roots, count);
 }
 
-/// face_roots' u roots for all six faces at once, branch-free so that the compiler
+/// face_roots' u roots for the six faces at once (padded to 8), branch-free so that the compiler
 /// vectorizes it: the same values, each NaN where face_roots has no such root.
 inline void face_us(const float* qa, const float* qb, const float* qc, float* u0, float* u1) {
   for (int f = 0; f < 8; ++f) {
@@ -218,7 +218,7 @@ std::vector<StraightTexel> straight_texels_of(const std::vector<CurlyVolume>& vo
         }
       // A piece that holds hair ends is cut finer: there the fibres thin out and end,
       // and density on a chord that strays from their arc misplaces the fringe's edge
-      // and its shadow (docs/TEXELS.md, "Where hairs end").
+      // and its shadow (docs/TEXELS.md, "Why the ends are cut finer").
       const bool tips_here = t1 > tip.lo && t0 < tip.hi;
       const float tol = tips_here ? tip_tolerance : tolerance;
       if (dev <= tol * std::max(size, 1e-6f) || t1 - t0 < 1.0f / 4096) {

@@ -99,18 +99,36 @@ bool clip_texel(const TexelFaces& tf, const Vec3& dir, float tnear, float tfar, 
 struct DensityMap {
   int size = 0;                            ///< M, a power of two
   std::vector<std::vector<float>> levels;  ///< level l is (M >> l)^2 values, row-major in v
-  /// Bilinear within levels, linear between them; level 0 is the finest. (Inline: the
-  /// texel march calls it at every step.)
-  inline float lookup(float u, float v, float level) const;
+  /// The map at one fractional level: bilinear within levels, linear between them. A
+  /// ray's span keeps one (its level is fixed), so the texel march's per-step lookups
+  /// skip the level choice.
+  struct Level {
+    const float* g0 = nullptr;  ///< level l0's values; none: the map is empty
+    const float* g1 = nullptr;  ///< level l0 + 1's, where the blend needs them
+    int m0 = 0, m1 = 0;
+    float f = 0;  ///< the blend toward level l0 + 1
+    inline float operator()(float u, float v) const;
+  };
+  inline Level at(float level) const;
+  /// at(level)(u, v). (Inline: the texel march calls it at every step.)
+  float lookup(float u, float v, float level) const { return at(level)(u, v); }
   int max_level() const { return int(levels.size()) - 1; }
 };
 
-inline float DensityMap::lookup(float u, float v, float level) const {
-  if (levels.empty()) return 0;
+inline DensityMap::Level DensityMap::at(float level) const {
+  Level L;
+  if (levels.empty()) return L;
   level = std::clamp(level, 0.0f, float(max_level()));
-  auto at = [&](int l) {
-    const int m = size >> l;
-    const std::vector<float>& g = levels[size_t(l)];
+  const int l0 = int(level);
+  L.f = level - float(l0);
+  L.g0 = levels[size_t(l0)].data(), L.m0 = size >> l0;
+  if (L.f > 0 && l0 < max_level()) L.g1 = levels[size_t(l0) + 1].data(), L.m1 = size >> (l0 + 1);
+  return L;
+}
+
+inline float DensityMap::Level::operator()(float u, float v) const {
+  if (!g0) return 0;
+  auto at = [&](const float* g, int m) {
     float x = std::clamp(u * m - 0.5f, 0.0f, float(m - 1)),
           y = std::clamp(v * m - 0.5f, 0.0f, float(m - 1));
     int x0 = std::min(int(x), m - 1), y0 = std::min(int(y), m - 1);
@@ -119,10 +137,8 @@ inline float DensityMap::lookup(float u, float v, float level) const {
     return (1 - fy) * ((1 - fx) * g[size_t(y0 * m + x0)] + fx * g[size_t(y0 * m + x1)]) +
            fy * ((1 - fx) * g[size_t(y1 * m + x0)] + fx * g[size_t(y1 * m + x1)]);
   };
-  int l0 = int(level);
-  float f = level - l0;
-  float a = at(l0);
-  return f > 0 && l0 < max_level() ? a + f * (at(l0 + 1) - a) : a;
+  const float a = at(g0, m0);
+  return g1 ? a + f * (at(g1, m1) - a) : a;
 }
 
 /// Where a curly volume's hairs end: t_end ~ a + b u + c v, the least-squares plane

@@ -226,7 +226,8 @@ bool TexelIntegrator::march_texels(const accel::TexelInterval* iv, size_t count,
   float a = iv[0].t0;
   auto open = [&](const accel::TexelInterval& box, Span* sp) {
     if (!open_span(box, org, dir, s, sp, knot)) return false;
-    sp->level = level_for(sp->texel, footprint0 + footprint_slope * sp->t0 * dir_len);
+    sp->density = ts.density[ts.texels[sp->texel].volume].at(
+        level_for(sp->texel, footprint0 + footprint_slope * sp->t0 * dir_len));
     return true;
   };
   // A span reached: into the active set, or ready until its exact entry.
@@ -290,7 +291,7 @@ bool TexelIntegrator::march_texels(const accel::TexelInterval* iv, size_t count,
           const float w = l.tb > l.ta ? std::clamp((t - l.ta) / (l.tb - l.ta), 0.0f, 1.0f) : 0.5f;
           const Vec3 uvs = l.ua + w * (l.ub - l.ua);
           const float f = l.fa + w * (l.fb - l.fa);
-          const float d = ts.density[ts.texels[l.texel].volume].lookup(uvs.x, uvs.y, l.level);
+          const float d = l.density(uvs.x, uvs.y);
           visit(d * f, l.Sa + w * (l.Sb - l.Sa), l.texel);
         }
         if (!step_end(t, dt * dir_len)) return false;

@@ -69,7 +69,7 @@ class TexelIntegrator {
       float t0, t1;
       float ta, tb;
       Vec3 ua, ub;
-      float level;   ///< density map level for this span's footprint
+      hair::DensityMap::Level density;  ///< the volume's density map at this span's footprint
       float fa, fb;  ///< at the knots: extinction per unit (u, v) density along the ray
       Vec3 Sa, Sb;   ///< at the knots: radiance scattered toward the ray per unit extinction
       int knot;      ///< the number of knot b along the span (0 is its entry)

@@ -275,8 +275,13 @@ class TexelIntegrator {
   /// and greatest value over the cell's corners to *head_range.
   Vec2 cache_lookup(uint32_t texel, int slot, const Vec3& uvs, Vec2* head_range = nullptr) const;
   static constexpr size_t kCacheValues = 2;
-  /// A camera ray stops once less than this much of what lies behind still shows.
-  static constexpr double kOpaque = 0.02;
+  /// A camera ray stops once less than this much of what lies behind still shows; the
+  /// rest is given the last step's radiance. Measured on the default and long scenes at
+  /// 1024^2, 16 spp (docs/TEXELS.md): 0.05 instead of 0.02 renders 15% faster (the last
+  /// optical depths, 3.0 to 3.9, cross new texels that each need a clip) and changes the
+  /// image by an RMSE of 0.0003-0.0005, a tenth of the texels' own 16-spp noise, with
+  /// the same tiles against the strands; 0.1 is 12% faster again but changes it by 0.001.
+  static constexpr double kOpaque = 0.05;
   void build_cache(bool progress);
   void build_skin_cache();
   /// What the texel render's samples of one pixel share about the skin's shadow: the

@@ -218,9 +218,12 @@ std::vector<StraightTexel> straight_texels_of(const std::vector<CurlyVolume>& vo
         }
       // A piece that holds hair ends is cut finer: there the fibres thin out and end,
       // and density on a chord that strays from their arc misplaces the fringe's edge
-      // and its shadow (docs/TEXELS.md, "Why the ends are cut finer").
-      const bool tips_here = t1 > tip.lo && t0 < tip.hi;
-      const float tol = tips_here ? tip_tolerance : tolerance;
+      // and its shadow (docs/TEXELS.md, "Why the ends are cut finer"). So is the piece
+      // that leaves the scalp, where the hairs rise and bend most: its chord left the
+      // partings barer than the strands do.
+      // (Without a tip tolerance, as the paper's uniform cut, nothing is finer.)
+      const bool fine = tip_tolerance > 0 && (t0 == 0 || (t1 > tip.lo && t0 < tip.hi));
+      const float tol = fine ? tip_tolerance : tolerance;
       if (dev <= tol * std::max(size, 1e-6f) || t1 - t0 < 1.0f / 4096) {
         pieces.push_back({t0, t1});
       } else {

@@ -436,9 +436,22 @@ void TexelIntegrator::build_cache(bool progress_enabled) {
               const Vec3 x =
                   ts.volumes[tx.volume].eval(uvs.x, uvs.y, tx.t0 + uvs.z * (tx.t1 - tx.t0));
               const detail::LightSample ls = detail::sample_light(sc.lights[l], x);
-              float tfar = ls.tfar, head = 1.0f;
-              if (auto h = in_.head_scene->intersect(x, ls.L, 0.0f, ls.tfar)) tfar = h->t, head = 0;
-              const double tau = per_fibre > 0 ? ray_optical_depth(x, ls.L, 0.0f, tfar, 0.0f,
+              float tnear = 0.0f, tfar = ls.tfar, head = 1.0f;
+              if (auto h = in_.head_scene->intersect(x, ls.L, 0.0f, ls.tfar)) {
+                if (glm::dot(h->ng, ls.L) > 0) {
+                  // The point is inside the head, where the scan's surface bulges past
+                  // the bilinear scalp quads at the roots: no camera sees it, but its
+                  // value is interpolated into the visible hair around it, and a false
+                  // shadow here darkened the roots along the partings. It is given what
+                  // the point where its ray leaves the head sees.
+                  tnear = h->t * (1 + 1e-5f) + 1e-6f;
+                  if (auto h2 = in_.head_scene->intersect(x, ls.L, tnear, ls.tfar))
+                    tfar = h2->t, head = 0;
+                } else {
+                  tfar = h->t, head = 0;
+                }
+              }
+              const double tau = per_fibre > 0 ? ray_optical_depth(x, ls.L, tnear, tfar, 0.0f,
                                                                    scratch, max_tau / per_fibre)
                                                : 0.0;
               float* p = slot + i * kCacheValues;
@@ -644,7 +657,8 @@ float TexelIntegrator::transmittance(const Vec3& org, const Vec3& dir, float tne
 
 template <class Marcher>
 TexelIntegrator::Radiance TexelIntegrator::radiance(const Vec3& org, const Vec3& dir, Scratch& s,
-                                                    bool share, Marcher&& marcher) const {
+                                                    bool share, float coverage,
+                                                    Marcher&& marcher) const {
   const hair::TexelSet& ts = *in_.texels;
   const scene::Scene& sc = *in_.scene;
   Radiance r;
@@ -663,7 +677,7 @@ TexelIntegrator::Radiance TexelIntegrator::radiance(const Vec3& org, const Vec3&
         return;
       }
     Vec3 tangent;
-    *f = extinction_scale(k, uvs, unit, &tangent);
+    *f = coverage * extinction_scale(k, uvs, unit, &tangent);
     scene::KajiyaKay m = sc.material.hair;
     const uint32_t vi = ts.texels[k].volume;
     if (ts.color[vi].x >= 0) m.color = ts.color[vi];
@@ -715,8 +729,8 @@ TexelIntegrator::Radiance TexelIntegrator::radiance(const Vec3& org, const Vec3&
 
 TexelIntegrator::Radiance TexelIntegrator::march(const Vec3& org, const Vec3& dir, float tfar,
                                                  float pixel_angle, float steps, Scratch& s,
-                                                 bool share) const {
-  return radiance(org, dir, s, share, [&](auto& knot, auto&& visit, auto&& step_end) {
+                                                 bool share, float coverage) const {
+  return radiance(org, dir, s, share, coverage, [&](auto& knot, auto&& visit, auto&& step_end) {
     march_ray(org, dir, 0.0f, tfar, steps, 0.0f, pixel_angle, s, knot, visit, step_end);
   });
 }
@@ -725,9 +739,10 @@ TexelIntegrator::Radiance TexelIntegrator::march_sample(const Vec3& eye, const V
                                                         const Vec3& dir, float tfar,
                                                         float pixel_angle, float steps,
                                                         Scratch& s) const {
-  return radiance(eye, dir, s, true, [&](auto& knot, auto&& visit, auto&& step_end) {
-    march_pixel(eye, centre, dir, tfar, steps, pixel_angle, s, knot, visit, step_end);
-  });
+  return radiance(
+      eye, dir, s, true, kCameraCoverage, [&](auto& knot, auto&& visit, auto&& step_end) {
+        march_pixel(eye, centre, dir, tfar, steps, pixel_angle, s, knot, visit, step_end);
+      });
 }
 
 float camera_cone(const scene::Scene& sc) {
@@ -787,10 +802,11 @@ Image TexelIntegrator::render(RenderStats* stats, bool progress_enabled) const {
           ++rays;
           const std::optional<accel::Hit>& h = heads[size_t(k)];
           const float tfar = h ? h->t : INFINITY;
-          Radiance rad = in_.camera_scene ? march_sample(cam.eye, centre, dir, tfar, pixel_angle,
-                                                         sc.render.texel.steps, scratch)
-                                          : march(cam.eye, dir, tfar, pixel_angle,
-                                                  sc.render.texel.steps, scratch);
+          Radiance rad = in_.camera_scene
+                             ? march_sample(cam.eye, centre, dir, tfar, pixel_angle,
+                                            sc.render.texel.steps, scratch)
+                             : march(cam.eye, dir, tfar, pixel_angle, sc.render.texel.steps,
+                                     scratch, false, kCameraCoverage);
           sum += rad.L;
           coverage += 1 - rad.transmittance;
           float depth = rad.depth > 0 ? rad.depth : h ? h->t : 0.0f;

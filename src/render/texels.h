@@ -190,15 +190,25 @@ class TexelIntegrator {
     float transmittance = 1;  ///< what is left for whatever lies behind
     float depth = 0;          ///< ray parameter where the opacity passed 1/2 (0: never)
   };
+  /// A camera ray's extinction is the fibres' expected crossings times this. The
+  /// continuum's coverage, 1 - exp(-crossings), is that of fibres placed at random; the
+  /// hairs of a volume are spread evenly across it (a low-discrepancy set) and overlap
+  /// less, so a thin layer of them covers more. Measured against the strands over every
+  /// partly covered pixel of the default and long scenes (1024^2, 16 spp,
+  /// docs/TEXELS.md): the strands' coverage is that of 1.12 and 1.10 times the texels'
+  /// optical depth, from 10% to 90% coverage alike. Shadows keep the crossings as they are:
+  /// the texel-lit strands match the fibre-lit ones with them.
+  static constexpr float kCameraCoverage = 1.12f;
   /// Marches a camera ray through the texels over (0, tfar). `pixel_angle`: the
   /// footprint per unit distance, for the density level. With `share`, the shading at
   /// each texel knot is taken from scratch.shared where an earlier ray of the same pixel
-  /// evaluated it (clear it per pixel), else evaluated and added there.
+  /// evaluated it (clear it per pixel), else evaluated and added there. `coverage`
+  /// scales the extinction (the renderer's camera rays: kCameraCoverage).
   Radiance march(const Vec3& org, const Vec3& dir, float tfar, float pixel_angle, float steps,
-                 Scratch& scratch, bool share = false) const;
+                 Scratch& scratch, bool share = false, float coverage = 1) const;
   /// march for a camera sample of the pixel whose centre ray is `centre` (unit), sharing
   /// the pixel's gathers and knot shading (input.camera_scene must be set; call
-  /// scratch.new_pixel() per pixel).
+  /// scratch.new_pixel() per pixel), with kCameraCoverage.
   Radiance march_sample(const Vec3& eye, const Vec3& centre, const Vec3& dir, float tfar,
                         float pixel_angle, float steps, Scratch& scratch) const;
 
@@ -236,7 +246,7 @@ class TexelIntegrator {
   float level_for(uint32_t k, float footprint) const;
   /// The camera march's shading and compositing over whatever `marcher` walks.
   template <class Marcher>
-  Radiance radiance(const Vec3& org, const Vec3& dir, Scratch& s, bool share,
+  Radiance radiance(const Vec3& org, const Vec3& dir, Scratch& s, bool share, float coverage,
                     Marcher&& marcher) const;
   template <class Own, class Knot, class Visit, class StepEnd>
   bool march_texels(const accel::TexelInterval* iv, size_t count, Own&& own, const Vec3& org,

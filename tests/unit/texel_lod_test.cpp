@@ -82,8 +82,12 @@ TEST(TexelShadows, StrandsLitByTexelsMatchFibreShadows) {
 
 // The same criterion for both texel modes on the default scene (the short style on the
 // scan) and the long style (procedural head). Measured (256 x 256, 16 spp): default,
-// texel-lit strands 0 tiles over 0.03 (worst 0.027), texels 8 (worst 0.047); long hair,
-// texel-lit strands 0 (worst 0.027), texels 11 (worst 0.059). Before the texels were cut
+// texel-lit strands 0 tiles over 0.03 (worst 0.027), texels 8 (worst 0.040); long hair,
+// texel-lit strands 0 (worst 0.027), texels 12 (worst 0.042). Before the light cache's
+// points inside the head took the view from where their ray leaves it, the pieces
+// leaving the scalp were cut finer and the camera's coverage was scaled
+// (kCameraCoverage), texels were 8 (worst 0.047) and 11 (worst 0.059, the long style's
+// parting). Before the texels were cut
 // finer where hairs end (render.texel.tip_tolerance), texels were 14 (worst 0.061) and 15
 // (worst 0.069; with the skin's shadow
 // marched from each pixel's first sample rather than its centre, 16 and 18 tiles, worst
@@ -95,8 +99,9 @@ TEST(TexelShadows, StrandsLitByTexelsMatchFibreShadows) {
 // earlier still, while the extinction came from the straight texel's cross-section, the
 // neck's worst was 0.242. Asserted per case, from those figures with a margin, so that
 // a regression in either texel mode fails: worst tile under 0.04 for texel-lit strands
-// (see above) and 0.065 for texels (the uniform cut's 0.069 fails it); at most 2 tiles
-// over 0.03 for texel-lit strands and 2% for texels.
+// (see above) and 0.055 for texels (the measured worst and a third more; the previous
+// texels' 0.059 fails it); at most 2 tiles over 0.03 for texel-lit strands and 2% for
+// texels.
 TEST(TexelShadows, TilesAgreeWithFibreShadowedStrands) {
   const std::string long_hair = std::string(TRESSEL_SOURCE_DIR) + "/scenes/long_hair.json";
   for (const scene::Scene& base : {scene::default_scene(), scene::load_scene(long_hair)}) {
@@ -111,7 +116,7 @@ TEST(TexelShadows, TilesAgreeWithFibreShadowedStrands) {
       std::printf("%s, %s: %d of %d tiles over 0.03, worst %.4f (%+.4f) at (%d, %d)\n",
                   sc.source.c_str(), texels ? "texels" : "texel-lit strands", t.over, t.tiles,
                   t.worst, t.worst_signed, t.worst_x, t.worst_y);
-      EXPECT_LT(t.worst, texels ? 0.065 : 0.04) << sc.source;
+      EXPECT_LT(t.worst, texels ? 0.055 : 0.04) << sc.source;
       EXPECT_LE(t.over, texels ? 2 * t.tiles / 100 : 2) << sc.source;
     }
   }

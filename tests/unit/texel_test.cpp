@@ -263,6 +263,52 @@ TEST(Texel, RadianceMarchConvergesAndMatchesAnalyticSlab) {
     EXPECT_NEAR(rad.L.x, (1 - std::exp(-sigma * 0.2f)) * psi.x, 1e-4 * psi.x) << steps;
     EXPECT_GT(rad.depth, 1.0f);
   }
+  // The renderer's camera rays: the extinction times kCameraCoverage.
+  const float k = render::TexelIntegrator::kCameraCoverage;
+  auto rad = integ.march(org, dir, INFINITY, 0, 4, s, false, k);
+  EXPECT_NEAR(rad.transmittance, std::exp(-k * sigma * 0.2f), 1e-5);
+  EXPECT_NEAR(rad.L.x, (1 - std::exp(-k * sigma * 0.2f)) * psi.x, 1e-4 * psi.x);
+}
+
+/// An axis-aligned box as a closed mesh, its triangles wound outward.
+TriMesh box_mesh(const Vec3& lo, const Vec3& hi) {
+  TriMesh m;
+  for (int k = 0; k < 8; ++k)
+    m.positions.push_back(Vec3(k & 1 ? hi.x : lo.x, k & 2 ? hi.y : lo.y, k & 4 ? hi.z : lo.z));
+  // Each face's corners counter-clockwise seen from outside.
+  const uint32_t f[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4},
+                            {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+  for (const auto& q : f)
+    m.triangles.push_back({q[0], q[1], q[2]}), m.triangles.push_back({q[0], q[2], q[3]});
+  return m;
+}
+
+TEST(Texel, LightCachePointsInsideTheHeadAreNotShadowedByIt) {
+  // A texel whose root end (s = 0) lies inside a box "head", lit from the side: the
+  // light cache's points at s = 0 are inside the head and their rays leave it. No
+  // visible point of the texel is in the head's shadow, so the head must not darken
+  // the texel: before the cache gave such points what the point where their ray leaves
+  // the head sees, they counted as shadowed, and the march (which interpolates the
+  // cache's head visibility) drew the texel at s = 0.3 at 0.6 of its brightness.
+  const float n = 20, r = 0.001f;  // sigma = 1 per unit length: the hair shadows little
+  const TriMesh box = box_mesh(Vec3(-0.5f, -0.5f, -1.0f), Vec3(0.5f, 0.5f, 0.05f));
+  scene::Light l;
+  l.direction = Vec3(1, 0, 0);
+  l.shadows = true;
+  auto brightness = [&](const TriMesh* head_mesh) {
+    Bench b(single_texel(box_corners(Vec3(0.2f, 0.2f, 1.0f)), n, r));
+    b.sc.lights = {l};
+    b.sc.render.ambient = Vec3(0);
+    b.sc.render.shadows = true;
+    accel::RenderScene head(b.device, head_mesh, nullptr, {});
+    render::TexelIntegrator integ({&b.sc, head_mesh, &b.ts, &head, b.tscene.get()}, false);
+    render::TexelIntegrator::Scratch s;
+    return integ.march(Vec3(-1, 0.1f, 0.3f), Vec3(1, 0, 0), INFINITY, 0, 4, s).L.x;
+  };
+  const float open = brightness(nullptr), with_head = brightness(&box);
+  ASSERT_GT(open, 0);
+  EXPECT_GT(with_head, 0.95f * open);
+  EXPECT_LT(with_head, 1.05f * open);
 }
 
 TEST(Texel, DensityMapsKeepEveryHairAndLevelsKeepTheMean) {
@@ -319,7 +365,7 @@ void rays_at_twisted_texel(uint64_t seed, uint64_t stream, F&& f) {
 // texels are straight within tip_tolerance, elsewhere within tolerance, measured as
 // the cut measures it (the edges' largest distance from their chords, over the
 // cross-section size); the cut refines the uniform one.
-TEST(Texel, HairEndsAreCutFinerThanTheRest) {
+TEST(Texel, HairEndsAndRootsAreCutFinerThanTheRest) {
   scene::Scene sc = scene::default_scene();
   accel::Device device;
   scene::Model m = scene::build_model(sc, device);
@@ -354,10 +400,12 @@ TEST(Texel, HairEndsAreCutFinerThanTheRest) {
   // The fine cut refines the uniform one: each texel lies inside one of its texels.
   std::map<uint32_t, std::vector<std::pair<float, float>>> uniform_cut;
   for (const auto& tx : coarse) uniform_cut[tx.volume].push_back({tx.t0, tx.t1});
-  size_t at_ends = 0;
+  size_t at_ends = 0, roots = 0;
   for (const auto& tx : fine) {
-    const bool ends = tx.t1 > lo[tx.volume] && tx.t0 < hi[tx.volume];
+    // Where hairs end, and the piece that leaves the scalp.
+    const bool ends = tx.t0 == 0 || (tx.t1 > lo[tx.volume] && tx.t0 < hi[tx.volume]);
     at_ends += ends;
+    roots += tx.t0 == 0;
     bool inside = false;
     for (auto [a, b] : uniform_cut[tx.volume]) inside = inside || (a <= tx.t0 && tx.t1 <= b);
     EXPECT_TRUE(inside) << "volume " << tx.volume << " t " << tx.t0 << ".." << tx.t1;
@@ -365,7 +413,8 @@ TEST(Texel, HairEndsAreCutFinerThanTheRest) {
     EXPECT_LE(straightness(tx), (ends ? p.tip_tolerance : p.tolerance) * 1.0001f)
         << "volume " << tx.volume << " t " << tx.t0 << ".." << tx.t1;
   }
-  EXPECT_GT(at_ends, m.styled.volumes.size());  // every volume's hair ends somewhere
+  EXPECT_EQ(roots, m.styled.volumes.size());        // one root piece a volume
+  EXPECT_GT(at_ends, 2 * m.styled.volumes.size());  // and every volume's hair ends somewhere
 }
 
 TEST(Texel, ClipFromPreparedFacesMatchesTheClipFromCorners) {

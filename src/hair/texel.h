@@ -42,7 +42,9 @@ struct TexelParams;
 /// The texels the renderers draw (make_texel_set's): each volume cut as above at
 /// params.tolerance, and at params.tip_tolerance where its hairs end (the t range
 /// from its shortest hair's end to its longest's), so that the thin tips lie where
-/// the strands' do; the volumes are the strands' (widened where they curl).
+/// the strands' do, and over its piece leaving the scalp (t0 = 0), where the hairs
+/// rise and bend over the partings; the volumes are the strands' (widened where they
+/// curl).
 std::vector<StraightTexel> straight_texels(const style::Styled& styled, const Strands& strands,
                                            const TexelParams& params);
 /// The trilinear map of a straight texel: (u, v, s) -> world, with s = 0 at t0 and 1 at t1.
@@ -158,7 +160,8 @@ struct HairEnds {
 struct TexelParams {
   float tolerance = 0.1f;      ///< straightness, relative to the cross-section (METHOD §5)
   int density_resolution = 8;  ///< M of the density maps (rounded up to a power of two)
-  /// straightness where a volume's hairs end (straight_texels)
+  /// straightness where a volume's hairs end and of its piece leaving the scalp
+  /// (straight_texels)
   float tip_tolerance = 0.03f;
 };
 

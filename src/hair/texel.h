@@ -101,9 +101,9 @@ bool clip_texel(const TexelFaces& tf, const Vec3& dir, float tnear, float tfar, 
 struct DensityMap {
   int size = 0;                            ///< M, a power of two
   std::vector<std::vector<float>> levels;  ///< level l is (M >> l)^2 values, row-major in v
-  /// The map at one fractional level: bilinear within levels, linear between them. A
-  /// ray's span keeps one (its level is fixed), so the texel march's per-step lookups
-  /// skip the level choice.
+  /// The map at one fractional level: bilinear within levels, linear between them;
+  /// level 0 is the finest. A ray's span keeps one (its level is fixed), so the texel
+  /// march's per-step lookups (inline) skip the level choice.
   struct Level {
     const float* g0 = nullptr;  ///< level l0's values; none: the map is empty
     const float* g1 = nullptr;  ///< level l0 + 1's, where the blend needs them
@@ -112,8 +112,6 @@ struct DensityMap {
     inline float operator()(float u, float v) const;
   };
   inline Level at(float level) const;
-  /// at(level)(u, v). (Inline: the texel march calls it at every step.)
-  float lookup(float u, float v, float level) const { return at(level)(u, v); }
   int max_level() const { return int(levels.size()) - 1; }
 };
 

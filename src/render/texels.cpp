@@ -439,7 +439,7 @@ void TexelIntegrator::build_cache(bool progress_enabled) {
               float tnear = 0.0f, tfar = ls.tfar, head = 1.0f;
               if (auto h = in_.head_scene->intersect(x, ls.L, 0.0f, ls.tfar)) {
                 if (glm::dot(h->ng, ls.L) > 0) {
-                  // The point is inside the head, where the scan's surface bulges past
+                  // The point is inside the head, where the head's surface bulges past
                   // the bilinear scalp quads at the roots: no camera sees it, but its
                   // value is interpolated into the visible hair around it, and a false
                   // shadow here darkened the roots along the partings. It is given what

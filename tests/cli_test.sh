@@ -95,7 +95,8 @@ sed 's/h.hair/short.hair/' "$work/fromfile.json" >"$work/short.json"
 # Render modes: texels and the raster reference, and what they refuse.
 "$tressel" render --mode texels --width 40 --height 40 --spp 1 -o "$work/tx.exr" >"$work/stats" 2>"$work/progress"; rc=$?
 [ $rc -eq 0 ] && [ -s "$work/tx.exr" ] && grep -q 'straight texels' "$work/stats" && grep -q 'mode texels' "$work/stats" &&
-  grep -q 'light cache: 100%' "$work/progress" && grep -q 'rendering texels: 100%' "$work/progress"; check "--mode texels renders with progress and texel stats" $?
+  grep -q 'light cache .* texels read, so filled' "$work/stats" && grep -q 'skin cache' "$work/stats" &&
+  grep -q 'skin shadow cache: 100%' "$work/progress" && grep -q 'rendering texels: 100%' "$work/progress"; check "--mode texels renders with progress and texel stats" $?
 "$tressel" render --mode raster --width 40 --height 40 --spp 16 -o "$work/ra.exr" >"$work/stats" 2>"$work/progress"; rc=$?
 [ $rc -eq 0 ] && [ -s "$work/ra.exr" ] && grep -q '16 samples = 4x multisampling x 4 jittered passes' "$work/stats" &&
   grep -q 'rasterizing: 100%' "$work/progress"; check "--mode raster renders 16 samples as 4x MSAA x 4 passes" $?

@@ -84,6 +84,24 @@ inline void for_each_tile(const scene::PixelBounds& region, int threads, Progres
   for_each_tile(region, threads, progress, nullptr, std::forward<F>(f));
 }
 
+/// A sparse pass over the render's region before the render: the pixels `stride` apart
+/// in x and y (from stride / 2 in), over for_each_tile (no progress line); f(px, py,
+/// scratch) with one default-constructed Scratch per tile.
+template <class Scratch, class F>
+inline void for_each_sparse_pixel(const scene::Scene& sc, int stride, const CancelFlag* cancel,
+                                  F&& f) {
+  const scene::PixelBounds region = sc.render.region();
+  const int s = std::max(1, stride);
+  for_each_tile(region, sc.render.threads, nullptr, cancel, [&](int x0, int y0, int x1, int y1) {
+    Scratch scratch;
+    for (int py = y0; py < y1; ++py) {
+      if ((py - region.y0) % s != s / 2) continue;
+      for (int px = x0; px < x1; ++px)
+        if ((px - region.x0) % s == s / 2) f(px, py, scratch);
+    }
+  });
+}
+
 /// The number of tiles for_each_tile visits in `region`.
 inline int tile_count(const scene::PixelBounds& region) {
   return ((region.width() + 15) / 16) * ((region.height() + 15) / 16);

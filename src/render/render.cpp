@@ -477,6 +477,24 @@ struct LayerSums {
 
 }  // namespace
 
+void warm_texel_shadows(const RenderInput& in, int stride) {
+  const scene::Scene& sc = *in.scene;
+  if (!in.texel_shadows || !sc.render.shadows || !in.curves) return;
+  const PinholeCamera cam(sc.camera, sc.render.width, sc.render.height);
+  struct None {};
+  detail::for_each_sparse_pixel<None>(sc, stride, in.cancel, [&](int px, int py, None&) {
+    const Vec3 dir = cam.direction(px + 0.5f, py + 0.5f);
+    const auto h = in.accel->intersect(cam.eye, dir, 0.0f, INFINITY);
+    if (!h || h->geom != 1) return;
+    Shader shader{in, sc};
+    const Vec3 x = cam.eye + h->t * dir;
+    const uint32_t hair = in.curves->segment_hair[h->prim];
+    for (const scene::Light& l : sc.lights)
+      if (l.shadows && in.texel_shadows->cached(size_t(&l - sc.lights.data())))
+        shader.hair_visibility(l, x, Shader::sample_light(l, x), hair, *h);
+  });
+}
+
 Image render(const RenderInput& in, RenderStats* stats, bool progress_enabled) {
   const scene::Scene& sc = *in.scene;
   const int W = sc.render.width, H = sc.render.height, N = sc.render.spp;

@@ -98,6 +98,18 @@ std::vector<std::string> render_channels(const scene::Scene& scene);
 /// Deterministic for any thread count.
 Image render(const RenderInput& in, RenderStats* stats, bool progress);
 
+/// With input.texel_shadows, fills before the render the light cache of the texels
+/// whose strands the camera sees: the centre ray of the pixels `stride` apart
+/// (kTexelShadowWarmStride) reads the shadow at its strand hit. The render fills any
+/// other texel when it first reads it; the image is the same either way.
+void warm_texel_shadows(const RenderInput& in, int stride);
+/// The pixel spacing of warm_texel_shadows's pass. A strand hit reads one texel (its
+/// own t), a texel march several, so the strands' pass is denser than the texels'
+/// (TexelIntegrator::kWarmStride): on the default scene at 1024^2 every other pixel
+/// finds 1,619 of the 2,337 texels the render reads, every 4th 1,211; the camera ray
+/// of a strand costs little beside the fills it saves the render.
+constexpr int kTexelShadowWarmStride = 2;
+
 /// The bench's baseline: the same camera samples traced with bare Embree (a
 /// primary ray, in the renderer's packets of a pixel's samples, and at each hit one
 /// occlusion ray toward the first light), no shading. Returns rays traced; `seconds` receives the

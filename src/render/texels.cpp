@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <numeric>
+#include <thread>
 
 #include "core/clip.h"
 #include "core/progress.h"
@@ -386,90 +387,132 @@ void TexelIntegrator::build_cache(bool progress_enabled) {
     for (size_t l = 0; l < sc.lights.size(); ++l)
       if (sc.lights[l].shadows) cache_slot_[l] = slots_++;
   const size_t points = size_t(grid_) * grid_ * grid_s_;
-  const size_t per_texel = size_t(slots_) * points * kCacheValues;
   const size_t n = ts.size();
-  cache_.assign(n * per_texel, 0.0f);
+  cache_.assign(n * size_t(slots_) * points * kCacheValues, 0.0f);
+  filled_ = std::make_unique<std::atomic<uint8_t>[]>(n);
+  for (size_t k = 0; k < n; ++k) filled_[k].store(kEmpty, std::memory_order_relaxed);
+  order_.resize(n);
+  for (size_t j = 0; j < n; ++j) order_[by_volume_[j]] = uint32_t(j);
+  per_fibre_ = shadow_extinction_per_fibre(sc.material.hair.opacity);
   if (!slots_ || !n) return;
+  // The texels' own points are filled when a ray first reads them (fill_texel): on the
+  // default scene at 1024^2 a quarter of the texels are ever read (the rest lie under
+  // other hair or face away), fewer at higher hair counts. The skin's cache is made here.
+  if (!in_.skin_cache) return;
   auto t0 = std::chrono::steady_clock::now();
-  const double per_fibre = shadow_extinction_per_fibre(sc.material.hair.opacity);
-  // Like the strand shadow rays, stop once less than 1e-3 gets through.
-  const double max_tau = -std::log(1e-3);
-  const size_t nvol = volume_first_.size() - 1;
-  Progress progress("light cache", int64_t((nvol + 63) / 64), progress_enabled);
-  auto coord = [&](size_t j) { return grid_ > 1 ? float(j) / float(grid_ - 1) : 0.5f; };
-  auto coord_s = [&](size_t j) { return grid_s_ > 1 ? float(j) / float(grid_s_ - 1) : 0.5f; };
-  const size_t g = size_t(grid_), layer = g * g;
-  tbb::task_arena arena(sc.render.threads > 0 ? sc.render.threads : tbb::task_arena::automatic);
-  arena.execute([&] {
-    tbb::parallel_for(size_t(0), (nvol + 63) / 64, [&](size_t chunk) {
-      if (is_cancelled(in_.cancel)) return;
-      Scratch scratch;
-      for (size_t v = chunk * 64; v < std::min(nvol, (chunk + 1) * 64); ++v)
-        for (uint32_t j = volume_first_[v]; j < volume_first_[v + 1]; ++j) {
-          const uint32_t k = by_volume_[j];
-          const hair::StraightTexel& tx = ts.texels[k];
-          // A texel that starts where the previous one of its volume ends shares its s = 0
-          // face with that one's s = 1 face: the same world points, so the same values.
-          const bool shares =
-              grid_s_ > 1 && j > volume_first_[v] && ts.texels[by_volume_[j - 1]].t1 == tx.t0;
-          for (size_t l = 0; l < sc.lights.size(); ++l) {
-            if (cache_slot_[l] < 0) continue;
-            float* slot =
-                &cache_[(k * size_t(slots_) + size_t(cache_slot_[l])) * points * kCacheValues];
-            size_t first = 0;
-            if (shares) {
-              const float* prev =
-                  &cache_[(by_volume_[j - 1] * size_t(slots_) + size_t(cache_slot_[l])) * points *
-                          kCacheValues];
-              std::copy(prev + (points - layer) * kCacheValues, prev + points * kCacheValues, slot);
-              first = layer;
-            }
-            for (size_t i = first; i < points; ++i) {
-              // Points on a grid that includes the faces, so neighbours along a volume
-              // share their face points (no seams), and the texel's outer layer, where a
-              // camera ray sees most, has its own value. Each point is where the curly
-              // volume puts (u, v, t), where the fibres are, not the straight texel's
-              // point there: on a convex head the chord lies below the arc, and its
-              // points saw the hair above them (0.58 expected crossings toward the key
-              // light at the crown against the fibres' 0.32; 0.42 at the volume's points).
-              const Vec3 uvs(coord(i % g), coord(i / g % g), coord_s(i / layer));
-              const Vec3 x =
-                  ts.volumes[tx.volume].eval(uvs.x, uvs.y, tx.t0 + uvs.z * (tx.t1 - tx.t0));
-              const detail::LightSample ls = detail::sample_light(sc.lights[l], x);
-              float tnear = 0.0f, tfar = ls.tfar, head = 1.0f;
-              if (auto h = in_.head_scene->intersect(x, ls.L, 0.0f, ls.tfar)) {
-                if (glm::dot(h->ng, ls.L) > 0) {
-                  // The point is inside the head, where the head's surface bulges past
-                  // the bilinear scalp quads at the roots: no camera sees it, but its
-                  // value is interpolated into the visible hair around it, and a false
-                  // shadow here darkened the roots along the partings. It is given what
-                  // the point where its ray leaves the head sees.
-                  tnear = h->t * (1 + 1e-5f) + 1e-6f;
-                  if (auto h2 = in_.head_scene->intersect(x, ls.L, tnear, ls.tfar))
-                    tfar = h2->t, head = 0;
-                } else {
-                  tfar = h->t, head = 0;
-                }
-              }
-              const double tau = per_fibre > 0 ? ray_optical_depth(x, ls.L, tnear, tfar, 0.0f,
-                                                                   scratch, max_tau / per_fibre)
-                                               : 0.0;
-              float* p = slot + i * kCacheValues;
-              p[0] = float(std::min(per_fibre * tau, max_tau));
-              p[1] = head;
-            }
-          }
-        }
-      progress.advance();
-    });
-  });
-  progress.finish();
+  build_skin_cache(progress_enabled);
   check_cancel(in_.cancel);
-  if (in_.skin_cache) build_skin_cache();
   cache_seconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-void TexelIntegrator::build_skin_cache() {
+void TexelIntegrator::fill_texel(uint32_t k) const {
+  uint8_t state = kEmpty;
+  if (!filled_[k].compare_exchange_strong(state, kFilling, std::memory_order_acquire)) {
+    // Another thread is filling it (for a few dozen shadow rays): wait for its values.
+    while (filled_[k].load(std::memory_order_acquire) != kFilled) std::this_thread::yield();
+    return;
+  }
+  const scene::Scene& sc = *in_.scene;
+  const hair::TexelSet& ts = *in_.texels;
+  const hair::StraightTexel& tx = ts.texels[k];
+  const size_t g = size_t(grid_), gs = size_t(grid_s_), layer = g * g, points = layer * gs;
+  // Like the strand shadow rays, stop once less than 1e-3 gets through.
+  const double max_tau = -std::log(1e-3);
+  auto coord = [&](size_t j) { return grid_ > 1 ? float(j) / float(grid_ - 1) : 0.5f; };
+  // The faces' points at exactly t0 and t1: a texel that starts where the previous one
+  // of its volume ends shares that face's points with it, the same world points and so
+  // the same values, whichever of the two computes them (no seams, and the image does not
+  // depend on which texel a ray reads first). A neighbour already filled lends them.
+  auto t_at = [&](size_t j) {
+    if (gs == 1) return tx.t0 + 0.5f * (tx.t1 - tx.t0);
+    return j == 0        ? tx.t0
+           : j == gs - 1 ? tx.t1
+                         : tx.t0 + float(j) / float(gs - 1) * (tx.t1 - tx.t0);
+  };
+  const uint32_t j = order_[k];
+  const uint32_t v = tx.volume;
+  auto neighbour = [&](int step) -> const float* {
+    if (gs == 1 || v + 1 >= volume_first_.size()) return nullptr;
+    const int64_t i = int64_t(j) + step;
+    if (i < int64_t(volume_first_[v]) || i >= int64_t(volume_first_[v + 1])) return nullptr;
+    const uint32_t m = by_volume_[size_t(i)];
+    const bool touches = step < 0 ? ts.texels[m].t1 == tx.t0 : ts.texels[m].t0 == tx.t1;
+    if (!touches || filled_[m].load(std::memory_order_acquire) != kFilled) return nullptr;
+    return &cache_[size_t(m) * size_t(slots_) * points * kCacheValues];
+  };
+  const float* prev = neighbour(-1);
+  const float* next = neighbour(+1);
+  Scratch scratch;
+  for (size_t l = 0; l < sc.lights.size(); ++l) {
+    if (cache_slot_[l] < 0) continue;
+    const size_t slot_offset = size_t(cache_slot_[l]) * points * kCacheValues;
+    float* slot = &cache_[size_t(k) * size_t(slots_) * points * kCacheValues + slot_offset];
+    for (size_t i = 0; i < points; ++i) {
+      float* p = slot + i * kCacheValues;
+      const size_t js = i / layer;
+      if (prev && js == 0) {  // its s = 1 face is this texel's s = 0 face
+        const float* q = prev + slot_offset + ((gs - 1) * layer + i % layer) * kCacheValues;
+        p[0] = q[0], p[1] = q[1];
+        continue;
+      }
+      if (next && js == gs - 1) {  // its s = 0 face is this texel's s = 1 face
+        const float* q = next + slot_offset + (i % layer) * kCacheValues;
+        p[0] = q[0], p[1] = q[1];
+        continue;
+      }
+      // Points on a grid that includes the faces, so neighbours along a volume share
+      // their face points (no seams), and the texel's outer layer, where a camera ray
+      // sees most, has its own value. Each point is where the curly volume puts
+      // (u, v, t), where the fibres are, not the straight texel's point there: on a
+      // convex head the chord lies below the arc, and its points saw the hair above them
+      // (0.58 expected crossings toward the key light at the crown against the fibres'
+      // 0.32; 0.42 at the volume's points).
+      const Vec3 x = ts.volumes[v].eval(coord(i % g), coord(i / g % g), t_at(js));
+      const detail::LightSample ls = detail::sample_light(sc.lights[l], x);
+      float tnear = 0.0f, tfar = ls.tfar, head = 1.0f;
+      if (auto h = in_.head_scene->intersect(x, ls.L, 0.0f, ls.tfar)) {
+        if (glm::dot(h->ng, ls.L) > 0) {
+          // The point is inside the head, where the head's surface bulges past the
+          // bilinear scalp quads at the roots: no camera sees it, but its value is
+          // interpolated into the visible hair around it, and a false shadow here
+          // darkened the roots along the partings. It is given what the point where its
+          // ray leaves the head sees.
+          tnear = h->t * (1 + 1e-5f) + 1e-6f;
+          if (auto h2 = in_.head_scene->intersect(x, ls.L, tnear, ls.tfar)) tfar = h2->t, head = 0;
+        } else {
+          tfar = h->t, head = 0;
+        }
+      }
+      const double tau = per_fibre_ > 0 ? ray_optical_depth(x, ls.L, tnear, tfar, 0.0f, scratch,
+                                                            max_tau / per_fibre_)
+                                        : 0.0;
+      p[0] = float(std::min(per_fibre_ * tau, max_tau));
+      p[1] = head;
+    }
+  }
+  filled_count_.fetch_add(1, std::memory_order_relaxed);
+  filled_[k].store(kFilled, std::memory_order_release);
+}
+
+void TexelIntegrator::warm_cache(int stride) const {
+  const scene::Scene& sc = *in_.scene;
+  if (!slots_ || !in_.texels->size()) return;
+  const int W = sc.render.width, H = sc.render.height;
+  const PinholeCamera cam(sc.camera, W, H);
+  const float pixel_angle = 2.0f * std::tan(radians(sc.camera.fov_y) * 0.5f) / float(H);
+  detail::for_each_sparse_pixel<Scratch>(sc, stride, in_.cancel, [&](int px, int py, Scratch& s) {
+    const Vec3 dir = cam.direction(px + 0.5f, py + 0.5f);
+    const auto h = in_.head_scene->intersect(cam.eye, dir, 0.0f, INFINITY);
+    march(cam.eye, dir, h ? h->t : INFINITY, pixel_angle, sc.render.texel.steps, s, false,
+          kCameraCoverage);
+  });
+}
+
+size_t TexelIntegrator::cache_filled() const {
+  return filled_count_.load(std::memory_order_relaxed);
+}
+
+void TexelIntegrator::build_skin_cache(bool progress_enabled) {
   // The hair's shadow on the skin, per head vertex and shadowed light: one shadow march
   // per vertex instead of one per camera sample on the skin. The texels' shadow is soft
   // at the scale of a curly volume, but the scan's triangles on the shoulders and the
@@ -487,9 +530,11 @@ void TexelIntegrator::build_skin_cache() {
     normals = copy.normals;
   }
   skin_.assign(nv * size_t(slots_), 1.0f);
+  Progress progress("skin shadow cache", int64_t((nv + 255) / 256), progress_enabled);
   tbb::task_arena arena(sc.render.threads > 0 ? sc.render.threads : tbb::task_arena::automatic);
   arena.execute([&] {
     tbb::parallel_for(size_t(0), (nv + 255) / 256, [&](size_t c) {
+      if (is_cancelled(in_.cancel)) return;
       Scratch scratch;
       for (size_t v = c * 256; v < std::min(nv, (c + 1) * 256); ++v) {
         const Vec3& p = mesh.positions[v];
@@ -501,8 +546,10 @@ void TexelIntegrator::build_skin_cache() {
               hair_transmittance(x, ls.L, 0.0f, ls.tfar, scratch, 0.0f);
         }
       }
+      progress.advance();
     });
   });
+  progress.finish();
 }
 
 float TexelIntegrator::skin_hair_visibility(size_t light, const accel::Hit& h, const Vec3& x,
@@ -544,6 +591,7 @@ float TexelIntegrator::skin_hair_visibility(size_t light, const accel::Hit& h, c
 
 Vec2 TexelIntegrator::cache_lookup(uint32_t texel, int slot, const Vec3& uvs,
                                    Vec2* head_range) const {
+  if (filled_[texel].load(std::memory_order_acquire) != kFilled) fill_texel(texel);
   const int g = grid_, gs = grid_s_;
   const float* c = &cache_[((size_t(texel) * slots_ + size_t(slot)) * g * g * gs) * kCacheValues];
   if (g == 1 && gs == 1) {

@@ -8,6 +8,8 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
+#include <memory>
 #include <vector>
 
 #include "accel/accel.h"
@@ -53,11 +55,11 @@ double shadow_extinction_per_fibre(float opacity);
 
 class TexelIntegrator {
  public:
-  /// Bakes each texel's fields (tangent and extinction scale at its corners) and
-  /// precomputes the light cache: per texel and shadowed light, the optical depth of
-  /// the hair toward the light and the head's visibility at light_samples^2 x
-  /// light_samples_along points on a grid that includes the texel's faces (Kajiya-Kay's
-  /// shadow pass).
+  /// Bakes each texel's fields (tangent and extinction scale at its corners) and sets up
+  /// the light cache: per texel and shadowed light, the optical depth of the hair toward
+  /// the light and the head's visibility at light_samples^2 x light_samples_along points
+  /// on a grid that includes the texel's faces (Kajiya-Kay's shadow pass), filled for a
+  /// texel when a ray first reads it; the skin's cache (input.skin_cache) is made here.
   TexelIntegrator(const TexelInput& in, bool progress);
 
   /// Per-thread working memory.
@@ -224,7 +226,20 @@ class TexelIntegrator {
   float strand_visibility(size_t light, uint32_t volume, const Vec2& uv, float t, const Vec3& x,
                           const Vec3& L, float tfar) const;
 
+  /// Seconds spent on the caches before the render: the skin's (the texels' own points
+  /// are filled during the render, when first read: cache_filled()).
   double cache_seconds() const { return cache_seconds_; }
+  bool has_skin_cache() const { return !skin_.empty(); }
+  /// Fills, before the render, the light cache of the texels the camera sees: the
+  /// centre rays of the pixels `stride` apart are marched (their radiance discarded),
+  /// in parallel, and fill each texel they read. The render fills any other texel when
+  /// it first reads it. (The eager alternative, every texel's points before the render,
+  /// cost 4 times as long on the default scene: most texels lie under other hair.)
+  void warm_cache(int stride = kWarmStride) const;
+  /// The pixel spacing of the sparse passes that fill the light cache before a render.
+  static constexpr int kWarmStride = 4;
+  /// How many texels' light cache points have been filled so far (of texels.size()).
+  size_t cache_filled() const;
   size_t cache_bytes() const { return (cache_.size() + skin_.size()) * sizeof(float); }
   size_t bytes() const;
 
@@ -293,7 +308,13 @@ class TexelIntegrator {
   /// the same tiles against the strands; 0.1 is 12% faster again but changes it by 0.001.
   static constexpr double kOpaque = 0.05;
   void build_cache(bool progress);
-  void build_skin_cache();
+  void build_skin_cache(bool progress);
+  /// Fills texel k's light cache points for every shadowed light, unless another thread
+  /// has (then waits for it): cache_lookup calls it on a texel's first read. Each value
+  /// is a function of its world point alone, so the image is the same on any thread
+  /// count and in any order of reads.
+  void fill_texel(uint32_t k) const;
+  static constexpr uint8_t kEmpty = 0, kFilling = 1, kFilled = 2;
   /// What the texel render's samples of one pixel share about the skin's shadow: the
   /// pixel's centre ray, where it meets the skin (found when first needed), and per
   /// light slot the hair's shadow marched there (negative: not yet).
@@ -328,8 +349,15 @@ class TexelIntegrator {
   int grid_s_ = 0;                      ///< light cache points along s (the fibres)
   std::vector<int> cache_slot_;         ///< per light: its slot in the cache, or -1 (no shadows)
   int slots_ = 0;
-  std::vector<float> cache_;  ///< [texel][slot][s][v][u][2]: cache_lookup's two values
-  std::vector<float> skin_;   ///< [head vertex][slot]: the hair's transmittance there
+  /// [texel][slot][s][v][u][2]: cache_lookup's two values, filled texel by texel when
+  /// first read (filled_).
+  mutable std::vector<float> cache_;
+  mutable std::unique_ptr<std::atomic<uint8_t>[]>
+      filled_;  ///< per texel: kEmpty, kFilling, kFilled
+  mutable std::atomic<size_t> filled_count_{0};
+  std::vector<uint32_t> order_;  ///< per texel: its index in by_volume_
+  double per_fibre_ = 0;         ///< shadow_extinction_per_fibre(material opacity)
+  std::vector<float> skin_;      ///< [head vertex][slot]: the hair's transmittance there
   double cache_seconds_ = 0;
 };
 

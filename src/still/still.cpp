@@ -125,6 +125,8 @@ struct TexelStack {
   accel::TexelScene scene;
   std::unique_ptr<accel::TexelScene> camera;  ///< for the texel renderer's camera rays
   render::TexelIntegrator integrator;
+  size_t warmed = 0;    ///< texels whose light cache the sparse pass before the render filled
+  int warm_stride = 0;  ///< that pass's pixel spacing
   TexelStack(const scene::Scene& sc, const scene::Model& model, accel::Device& device,
              bool progress, bool camera_rays, const CancelFlag* cancel)
       : texels(hair::make_texel_set(model.styled, model.strands, sc.hair, scene::texel_params(sc))),
@@ -145,10 +147,18 @@ struct TexelStack {
     r.stats.push_back(
         {"straight texels", format("%zu (tolerance %g, %g where hairs end), %d x %d density maps",
                                    texels.size(), t.tolerance, t.tip_tolerance, m, m)});
+    const size_t filled = integrator.cache_filled(), n = texels.size();
     r.stats.push_back(
-        {"light cache", format("%.3f s (%d x %d x %d points per texel and shadowed light)",
-                               integrator.cache_seconds(), t.light_samples, t.light_samples,
-                               t.light_samples_along)});
+        {"light cache",
+         format("%zu of %zu texels read, so filled (%.0f%%): %zu by a pass over every %s "
+                "pixel before the render, the rest when first read; %d x %d x %d points per "
+                "texel and shadowed light",
+                filled, n, n ? 100.0 * double(filled) / double(n) : 0.0, warmed,
+                warm_stride == 2 ? "other" : format("%dth", warm_stride).c_str(), t.light_samples,
+                t.light_samples, t.light_samples_along)});
+    if (integrator.has_skin_cache())
+      r.stats.push_back({"skin cache", format("%.3f s (the hair's shadow at each head vertex)",
+                                              integrator.cache_seconds())});
   }
 };
 
@@ -241,7 +251,6 @@ void render_strands(const scene::Scene& sc, const scene::Model& model, accel::De
                      curves.control.size() * sizeof(Vec4) +
                      curves.segment_first.size() * 2 * sizeof(uint32_t) +
                      curves.hairs() * (sizeof(float) + sizeof(Vec3)) + (stack ? stack->bytes() : 0);
-  r.prepare_seconds = seconds_since(t0);
   render::RenderStats rs;
   render::RenderInput in{&sc, &model.head, &curves, &scene, nullptr, nullptr, {}};
   in.cancel = cancel;
@@ -253,6 +262,12 @@ void render_strands(const scene::Scene& sc, const scene::Model& model, accel::De
     for (const auto& g : model.scalp.groups) in.crypto_id.push_back(cryptomatte_id(g.name));
     in.crypto_id.push_back(cryptomatte_id(kFileHairName));  // hair without a group
   }
+  if (stack) {
+    render::warm_texel_shadows(in, render::kTexelShadowWarmStride);
+    stack->warmed = stack->integrator.cache_filled();
+    stack->warm_stride = render::kTexelShadowWarmStride;
+  }
+  r.prepare_seconds = seconds_since(t0);
   r.image = render::render(in, &rs, progress);
   if (sc.output.has(scene::Layer::group_id))
     r.image.attributes.push_back({"tressel/group_ids", group_table(model)});
@@ -279,6 +294,9 @@ void render_texels(const scene::Scene& sc, const scene::Model& model, accel::Dev
   TexelStack stack(sc, model, device, progress, true, cancel);
   r.geometry_bytes =
       size_t(std::max<int64_t>(0, device.memory_bytes() - embree_before)) + stack.bytes();
+  stack.integrator.warm_cache();
+  stack.warmed = stack.integrator.cache_filled();
+  stack.warm_stride = render::TexelIntegrator::kWarmStride;
   r.prepare_seconds = seconds_since(t0);
   render::RenderStats rs;
   r.image = stack.integrator.render(&rs, progress);

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <map>
 
 #include "core/rng.h"
@@ -534,4 +535,58 @@ TEST(Texel, WindowedGatherIsTheFirstEntryAndTheGatherAfterIt) {
     }
   }
   EXPECT_GT(entered, 100);
+}
+
+TEST(Texel, LightCacheIsFilledWhenReadAndTheSameInAnyOrder) {
+  // The light cache's points are filled texel by texel when a ray first reads them
+  // (on the default scene at 1024^2 a quarter of the texels are ever read). Each value
+  // is a function of its world point alone, and a texel that shares a face with a
+  // neighbour already filled takes that face's values from it: so reading the strands'
+  // shadows in one order or the opposite one, on two fresh integrators, must give the
+  // same values, bit for bit, and only the texels read may be filled.
+  scene::Scene sc = scene::default_scene();
+  sc.hair.count = 4000;
+  accel::Device device(1);
+  scene::Model m = scene::build_model(sc, device);
+  const hair::TexelSet ts =
+      hair::make_texel_set(m.styled, m.strands, sc.hair, scene::texel_params(sc));
+  accel::RenderScene head(device, &m.head, nullptr, {});
+  accel::TexelScene tscene(device, ts.bounds, &ts.hulls);
+  const render::TexelInput in{&sc, &m.head, &ts, &head, &tscene, nullptr, false};
+  render::TexelIntegrator forward(in, false), backward(in, false);
+  ASSERT_TRUE(forward.cached(0));
+  EXPECT_EQ(forward.cache_filled(), 0u) << "nothing is read before the render";
+  // Points along the hairs of the first 60 volumes, at the root, the middle and the end.
+  struct Query {
+    uint32_t volume;
+    Vec2 uv;
+    float t;
+    Vec3 x;
+  };
+  std::vector<Query> q;
+  for (size_t h = 0; h < m.strands.size(); ++h) {
+    if (m.strands.volume[h] >= 60) continue;
+    const BezierChain c = m.strands.chain(h);
+    const float n = float(c.segments());
+    for (float f : {0.0f, 0.5f, 1.0f})
+      q.push_back({m.strands.volume[h], m.strands.uv_at(h, f * n), m.strands.volume_t(h, f * n),
+                   c.eval(f)});
+  }
+  ASSERT_GT(q.size(), 300u);
+  const Vec3 L = glm::normalize(sc.lights[0].direction);  // toward the light
+  std::vector<float> a(q.size()), b(q.size());
+  for (size_t i = 0; i < q.size(); ++i)
+    a[i] = forward.strand_visibility(0, q[i].volume, q[i].uv, q[i].t, q[i].x, L, INFINITY);
+  for (size_t i = q.size(); i-- > 0;)
+    b[i] = backward.strand_visibility(0, q[i].volume, q[i].uv, q[i].t, q[i].x, L, INFINITY);
+  size_t in_60 = 0, shadowed = 0;
+  for (const hair::StraightTexel& tx : ts.texels) in_60 += tx.volume < 60;
+  for (size_t i = 0; i < q.size(); ++i) {
+    ASSERT_EQ(std::memcmp(&a[i], &b[i], sizeof(float)), 0) << "query " << i;
+    shadowed += a[i] < 0.9f;
+  }
+  EXPECT_GT(shadowed, q.size() / 10) << "the hair must shadow some of its own points";
+  EXPECT_GT(forward.cache_filled(), 60u);
+  EXPECT_LE(forward.cache_filled(), in_60) << "only the texels read are filled";
+  EXPECT_EQ(forward.cache_filled(), backward.cache_filled());
 }

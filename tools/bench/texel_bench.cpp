@@ -4,7 +4,8 @@
 // volumes, more hairs in each), each rendered three ways through still::render:
 // strands with fibre shadows, strands with texel shadows (render.shadows "texels"),
 // and texels (and, for the shadows' share of the render, the strands unshadowed). Per
-// configuration: modeling, prep (curve BVH; texel set, BVHs and the light cache), render, total
+// configuration: modeling, prep (curve BVH; texel set, BVHs, the skin cache and the light cache
+// of the texels a sparse camera pass reads), render, total
 // (prep + render; medians of `runs`, the configurations' runs interleaved, and each ratio the
 // median of the runs' own ratios), and the process's peak resident memory while it ran (VmHWM,
 // reset before each render; it includes the model, whose strands grow with the count), and

@@ -187,6 +187,62 @@ std::vector<StraightTexel> straight_texels(const style::Styled& styled, const St
 
 namespace {
 
+/// The sign of the texel's Jacobian determinant at (u, v, s): which way its map turns.
+float jacobian_det(const StraightTexel& tx, float u, float v, float s) {
+  const auto J = texel_jacobian(tx, Vec3(u, v, s));
+  return glm::dot(glm::cross(J[0], J[1]), J[2]);
+}
+
+/// Appends tx to out, cut across where its map folds (see straight_texels): the
+/// Jacobian's sign is sampled on a 3 x 3 x 3 grid; where it changes along u (or else
+/// v) through the texel's middle, the texel is cut there, at the sign change, into
+/// two that are each the volume's own part (corners on the volume), and each is
+/// checked again (two levels: at most four pieces). A fold within a tenth of the
+/// texel's side is left: the sliver it covers twice holds little hair.
+void unfold(const CurlyVolume& vol, const StraightTexel& tx, int depth,
+            std::vector<StraightTexel>& out) {
+  int pos = 0, neg = 0;
+  for (int k = 0; k < 27; ++k) {
+    const float d = jacobian_det(tx, float(k % 3) / 2, float(k / 3 % 3) / 2, float(k / 9) / 2);
+    pos += d > 0, neg += d < 0;
+  }
+  if (depth >= 2 || !pos || !neg) {
+    out.push_back(tx);
+    return;
+  }
+  // The axis whose two sides turn opposite ways through the middle; its sign change.
+  auto root = [&](int axis) {
+    auto det = [&](float x) {
+      return axis == 0 ? jacobian_det(tx, x, 0.5f, 0.5f) : jacobian_det(tx, 0.5f, x, 0.5f);
+    };
+    float a = 0, b = 1;
+    const float da = det(a), db = det(b);
+    if (!(da * db < 0)) return -1.0f;
+    for (int i = 0; i < 24; ++i) {
+      const float m = 0.5f * (a + b);
+      (det(m) * da > 0 ? a : b) = m;
+    }
+    return 0.5f * (a + b);
+  };
+  int axis = 0;
+  float x = root(0);
+  if (x < 0) axis = 1, x = root(1);
+  if (x < 0.1f || x > 0.9f) {
+    out.push_back(tx);
+    return;
+  }
+  for (int half = 0; half < 2; ++half) {
+    StraightTexel part = tx;
+    const float cut = tx.lo[axis] + x * (tx.hi[axis] - tx.lo[axis]);
+    (half == 0 ? part.hi : part.lo)[axis] = cut;
+    for (int c = 0; c < 8; ++c) {
+      const Vec2 uv = part.volume_uv(float(c & 1), float(c >> 1 & 1));
+      part.corners[size_t(c)] = vol.eval(uv.x, uv.y, c < 4 ? tx.t0 : tx.t1);
+    }
+    unfold(vol, part, depth + 1, out);
+  }
+}
+
 std::vector<StraightTexel> straight_texels_of(const std::vector<CurlyVolume>& volumes,
                                               float tolerance, const std::vector<TipRange>& tips,
                                               float tip_tolerance) {
@@ -239,7 +295,7 @@ std::vector<StraightTexel> straight_texels_of(const std::vector<CurlyVolume>& vo
       tx.t0 = t0, tx.t1 = t1;
       auto a = corners_at(t0), b = corners_at(t1);
       for (int e = 0; e < 4; ++e) tx.corners[e] = a[e], tx.corners[4 + e] = b[e];
-      out.push_back(tx);
+      unfold(vol, tx, 0, out);
     }
   }
   return out;
@@ -464,16 +520,17 @@ TexelSet::FibreTerms TexelSet::fibre_terms(uint32_t k, const Vec3& uvs, Vec3* ta
   const uint32_t vi = tx.volume;
   const float t = tx.t0 + uvs.z * (tx.t1 - tx.t0);
   const CurlyVolume& vol = volumes[vi];
-  Vec3 T = vol.tangent(uvs.x, uvs.y, t);
+  const Vec2 uv = tx.volume_uv(uvs.x, uvs.y);
+  Vec3 T = vol.tangent(uv.x, uv.y, t);
   float len = glm::length(T);
   *tangent = len > 0 ? T / len : glm::normalize(texel_jacobian(tx, uvs)[2]);
   // Hairs per unit area perpendicular to the fibres: the (u,v) density divided by the
   // volume's element (Pu x Pv) . T. The volume is bilinear across, so Pu and Pv are
   // exact differences of its sides. (The straight texel's own Jacobian is not: its
   // cross-section may lean against the true tangent, and the area then vanishes.)
-  const Vec3 Pu = vol.eval(1, uvs.y, t) - vol.eval(0, uvs.y, t);
-  const Vec3 Pv = vol.eval(uvs.x, 1, t) - vol.eval(uvs.x, 0, t);
-  const float alive = vi < ends.size() ? ends[vi].alive(uvs.x, uvs.y, t) : 1.0f;
+  const Vec3 Pu = vol.eval(1, uv.y, t) - vol.eval(0, uv.y, t);
+  const Vec3 Pv = vol.eval(uv.x, 1, t) - vol.eval(uv.x, 0, t);
+  const float alive = vi < ends.size() ? ends[vi].alive(uv.x, uv.y, t) : 1.0f;
   float r = root_radius + (tip_radius - root_radius) * t;
   float stretched = 1.0f;  // curled fibres: their length per unit of the volume's
   if (vi < stretch.size()) {
@@ -636,9 +693,19 @@ TexelSet make_texel_set(const style::Styled& styled, const Strands& strands, con
   for (size_t k = 0; k < ts.texels.size(); ++k) {
     const auto& c = ts.texels[k].corners;
     for (const Vec3& p : c) ts.bounds[k].extend(p);
+    // The march's scale: the smallest side of the volume's whole cross-section at the
+    // texel's ends, so that the parts of a fold (StraightTexel::lo, hi) step as the
+    // whole would (a part's side along the fold's crease is short: the map is singular
+    // there).
+    const StraightTexel& tx = ts.texels[k];
+    std::array<Vec3, 8> whole = c;
+    if (tx.lo != Vec2(0) || tx.hi != Vec2(1))
+      for (size_t e = 0; e < 4; ++e)
+        whole[e] = ts.volumes[tx.volume].edge[e].eval(tx.t0),
+        whole[4 + e] = ts.volumes[tx.volume].edge[e].eval(tx.t1);
     float w = INFINITY;
     for (int e = 0; e < 2; ++e) {
-      const Vec3* q = &c[size_t(4 * e)];
+      const Vec3* q = &whole[size_t(4 * e)];
       w = std::min({w, glm::length(q[1] - q[0]), glm::length(q[3] - q[2]), glm::length(q[2] - q[0]),
                     glm::length(q[3] - q[1])});
     }

@@ -21,6 +21,17 @@ struct StraightTexel {
   uint32_t volume;
   float t0, t1;
   std::array<Vec3, 8> corners;  ///< corners (u,v) = (0,0),(1,0),(0,1),(1,1) at t0, then at t1
+  /// The texel's part of its volume's cross-section, in the volume's (texel) (u, v):
+  /// all of it, unless the volume folds over itself there (straight_texels). The
+  /// texel's own (u, v) in [0, 1]^2 map onto [lo, hi] (volume_uv).
+  Vec2 lo{0.0f, 0.0f}, hi{1.0f, 1.0f};
+  /// The volume's (u, v) of the texel's own (u, v).
+  Vec2 volume_uv(float u, float v) const { return lo + (hi - lo) * Vec2(u, v); }
+  /// The texel's own (u, v) of the volume's.
+  Vec2 local_uv(const Vec2& uv) const { return (uv - lo) / (hi - lo); }
+  bool contains_uv(const Vec2& uv) const {
+    return uv.x >= lo.x && uv.x <= hi.x && uv.y >= lo.y && uv.y <= hi.y;
+  }
 };
 
 /// Per volume, how much its texels widen it for curled hair (style::Curl, Frizz): 1
@@ -36,7 +47,11 @@ std::vector<float> texel_inflation(const style::Styled& styled);
 std::vector<CurlyVolume> texel_volumes(const style::Styled& styled);
 /// Cuts every volume (texel_volumes) along t, adaptively, until each piece's four
 /// edges are straight within `tolerance` times its cross-section size (one tolerance
-/// everywhere: the cutting criterion alone).
+/// everywhere: the cutting criterion alone). A piece whose trilinear map folds (its
+/// Jacobian changes sign inside: the volume's cross-section folds over itself, as
+/// where its edges cross) is cut across, at the fold, into pieces that do not: the
+/// texel's inverse map is then one-to-one, and where the fold covers space twice two
+/// texels hold its two layers of hair.
 std::vector<StraightTexel> straight_texels(const style::Styled& styled, float tolerance = 0.1f);
 struct TexelParams;
 /// The texels the renderers draw (make_texel_set's): each volume cut as above at

@@ -91,13 +91,16 @@ TexelIntegrator::TexelIntegrator(const TexelInput& in, bool progress_enabled) : 
     }
     auto J = hair::texel_jacobian(tx, Vec3(0.5f));
     const int m = std::max(1, ts.density[tx.volume].size);
-    b.cell = std::sqrt(glm::length(glm::cross(J[0], J[1]))) / float(m);
+    const Vec2 part = tx.hi - tx.lo;  // the texel's share of its volume's (u, v)
+    b.cell = std::sqrt(glm::length(glm::cross(J[0], J[1])) / (part.x * part.y)) / float(m);
   }
   by_volume_.resize(n);
   std::iota(by_volume_.begin(), by_volume_.end(), 0u);
   std::sort(by_volume_.begin(), by_volume_.end(), [&](uint32_t a, uint32_t b) {
     const auto &x = ts.texels[a], &y = ts.texels[b];
-    return x.volume != y.volume ? x.volume < y.volume : x.t0 < y.t0;
+    if (x.volume != y.volume) return x.volume < y.volume;
+    if (x.t0 != y.t0) return x.t0 < y.t0;
+    return x.lo.x != y.lo.x ? x.lo.x < y.lo.x : x.lo.y < y.lo.y;  // a fold's parts
   });
   volume_first_.assign(ts.volumes.size() + 1, 0);
   for (uint32_t k : by_volume_)
@@ -227,8 +230,10 @@ bool TexelIntegrator::march_texels(const accel::TexelInterval* iv, size_t count,
   float a = iv[0].t0;
   auto open = [&](const accel::TexelInterval& box, Span* sp) {
     if (!open_span(box, org, dir, s, sp, knot)) return false;
-    sp->density = ts.density[ts.texels[sp->texel].volume].at(
+    const hair::StraightTexel& tx = ts.texels[sp->texel];
+    sp->density = ts.density[tx.volume].at(
         level_for(sp->texel, footprint0 + footprint_slope * sp->t0 * dir_len));
+    sp->uv0 = tx.lo, sp->uv_size = tx.hi - tx.lo;
     return true;
   };
   // A span reached: into the active set, or ready until its exact entry.
@@ -292,7 +297,7 @@ bool TexelIntegrator::march_texels(const accel::TexelInterval* iv, size_t count,
           const float w = l.tb > l.ta ? std::clamp((t - l.ta) / (l.tb - l.ta), 0.0f, 1.0f) : 0.5f;
           const Vec3 uvs = l.ua + w * (l.ub - l.ua);
           const float f = l.fa + w * (l.fb - l.fa);
-          const float d = l.density(uvs.x, uvs.y);
+          const float d = l.density(l.uv0.x + l.uv_size.x * uvs.x, l.uv0.y + l.uv_size.y * uvs.y);
           visit(d * f, l.Sa + w * (l.Sb - l.Sa), l.texel);
         }
         if (!step_end(t, dt * dir_len)) return false;
@@ -391,8 +396,6 @@ void TexelIntegrator::build_cache(bool progress_enabled) {
   cache_.assign(n * size_t(slots_) * points * kCacheValues, 0.0f);
   filled_ = std::make_unique<std::atomic<uint8_t>[]>(n);
   for (size_t k = 0; k < n; ++k) filled_[k].store(kEmpty, std::memory_order_relaxed);
-  order_.resize(n);
-  for (size_t j = 0; j < n; ++j) order_[by_volume_[j]] = uint32_t(j);
   per_fibre_ = shadow_extinction_per_fibre(sc.material.hair.opacity);
   if (!slots_ || !n) return;
   // The texels' own points are filled when a ray first reads them (fill_texel): on the
@@ -429,16 +432,20 @@ void TexelIntegrator::fill_texel(uint32_t k) const {
            : j == gs - 1 ? tx.t1
                          : tx.t0 + float(j) / float(gs - 1) * (tx.t1 - tx.t0);
   };
-  const uint32_t j = order_[k];
   const uint32_t v = tx.volume;
+  // The texel of the same part of the volume's (u, v) that ends where this one starts
+  // (step -1), or starts where it ends (+1), if filled.
   auto neighbour = [&](int step) -> const float* {
     if (gs == 1 || v + 1 >= volume_first_.size()) return nullptr;
-    const int64_t i = int64_t(j) + step;
-    if (i < int64_t(volume_first_[v]) || i >= int64_t(volume_first_[v + 1])) return nullptr;
-    const uint32_t m = by_volume_[size_t(i)];
-    const bool touches = step < 0 ? ts.texels[m].t1 == tx.t0 : ts.texels[m].t0 == tx.t1;
-    if (!touches || filled_[m].load(std::memory_order_acquire) != kFilled) return nullptr;
-    return &cache_[size_t(m) * size_t(slots_) * points * kCacheValues];
+    for (uint32_t i = volume_first_[v]; i < volume_first_[v + 1]; ++i) {
+      const uint32_t m = by_volume_[i];
+      const hair::StraightTexel& o = ts.texels[m];
+      const bool touches = step < 0 ? o.t1 == tx.t0 : o.t0 == tx.t1;
+      if (!touches || o.lo != tx.lo || o.hi != tx.hi) continue;
+      if (filled_[m].load(std::memory_order_acquire) != kFilled) return nullptr;
+      return &cache_[size_t(m) * size_t(slots_) * points * kCacheValues];
+    }
+    return nullptr;
   };
   const float* prev = neighbour(-1);
   const float* next = neighbour(+1);
@@ -467,7 +474,8 @@ void TexelIntegrator::fill_texel(uint32_t k) const {
       // convex head the chord lies below the arc, and its points saw the hair above them
       // (0.58 expected crossings toward the key light at the crown against the fibres'
       // 0.32; 0.42 at the volume's points).
-      const Vec3 x = ts.volumes[v].eval(coord(i % g), coord(i / g % g), t_at(js));
+      const Vec2 uv = tx.volume_uv(coord(i % g), coord(i / g % g));
+      const Vec3 x = ts.volumes[v].eval(uv.x, uv.y, t_at(js));
       const detail::LightSample ls = detail::sample_light(sc.lights[l], x);
       float tnear = 0.0f, tfar = ls.tfar, head = 1.0f;
       if (auto h = in_.head_scene->intersect(x, ls.L, 0.0f, ls.tfar)) {
@@ -639,14 +647,23 @@ float TexelIntegrator::strand_visibility(size_t light, uint32_t volume, const Ve
   auto it =
       std::upper_bound(first, last, t, [&](float x, uint32_t k) { return x < ts.texels[k].t0; });
   if (it != first) --it;
+  const Vec2 tuv = ts.texel_uv(volume, uv);  // a curled volume's texels are widened
+  // Where the volume folds, texels of the same t each hold a part of its (u, v).
+  for (auto j = it; ts.texels[*j].t0 == ts.texels[*it].t0; --j) {
+    if (ts.texels[*j].contains_uv(tuv)) {
+      it = j;
+      break;
+    }
+    if (j == first) break;
+  }
   const hair::StraightTexel& tx = ts.texels[*it];
   const float s = tx.t1 > tx.t0 ? std::clamp((t - tx.t0) / (tx.t1 - tx.t0), 0.0f, 1.0f) : 0.5f;
   // The depth through all hair, the strand's own volume included, as a strand's shadow
   // ray crosses the other hairs of its volume (it skips only its own hair, 1 / N of the
   // volume's depth).
   Vec2 head;
-  const Vec2 tuv = ts.texel_uv(volume, uv);  // a curled volume's texels are widened
-  const Vec2 c = cache_lookup(*it, cache_slot_[light], Vec3(tuv.x, tuv.y, s), &head);
+  const Vec2 local = tx.local_uv(tuv);
+  const Vec2 c = cache_lookup(*it, cache_slot_[light], Vec3(local.x, local.y, s), &head);
   // The head's shadow is traced where its edge crosses the cache cell (its corners
   // disagree); where all eight see the light, or none does, the cache answers.
   if (head.y <= 0) return 0.0f;

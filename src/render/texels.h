@@ -72,6 +72,7 @@ class TexelIntegrator {
       float ta, tb;
       Vec3 ua, ub;
       hair::DensityMap::Level density;  ///< the volume's density map at this span's footprint
+      Vec2 uv0, uv_size;                ///< the texel's part of the volume's (u, v): lo, hi - lo
       float fa, fb;  ///< at the knots: extinction per unit (u, v) density along the ray
       Vec3 Sa, Sb;   ///< at the knots: radiance scattered toward the ray per unit extinction
       int knot;      ///< the number of knot b along the span (0 is its entry)
@@ -355,9 +356,8 @@ class TexelIntegrator {
   mutable std::unique_ptr<std::atomic<uint8_t>[]>
       filled_;  ///< per texel: kEmpty, kFilling, kFilled
   mutable std::atomic<size_t> filled_count_{0};
-  std::vector<uint32_t> order_;  ///< per texel: its index in by_volume_
-  double per_fibre_ = 0;         ///< shadow_extinction_per_fibre(material opacity)
-  std::vector<float> skin_;      ///< [head vertex][slot]: the hair's transmittance there
+  double per_fibre_ = 0;     ///< shadow_extinction_per_fibre(material opacity)
+  std::vector<float> skin_;  ///< [head vertex][slot]: the hair's transmittance there
   double cache_seconds_ = 0;
 };
 

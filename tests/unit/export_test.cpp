@@ -297,14 +297,21 @@ TEST(Export, VolumesAndTexelsAsObj) {
   EXPECT_EQ(count(vol, "f "), st.volumes.size() * (4 * 4 + 2));
   EXPECT_EQ(count(tex, "v "), texels.size() * 8);
   EXPECT_EQ(count(tex, "f "), texels.size() * 6);
-  // Texels tile each volume's t range without gaps, and their corners are on the edge curves.
+  // Texels tile each volume's t range without gaps (the parts of a fold, cut across,
+  // share theirs), and their corners are on the volume (a whole texel's on its edges).
   for (size_t i = 0; i < texels.size(); ++i) {
     const auto& t = texels[i];
-    if (i == 0 || texels[i - 1].volume != t.volume)
+    if (i == 0 || texels[i - 1].volume != t.volume) {
       EXPECT_EQ(t.t0, 0.0f);
-    else
+    } else if (t.t0 != texels[i - 1].t0) {
       EXPECT_EQ(t.t0, texels[i - 1].t1);
-    EXPECT_LT(glm::length(t.corners[4] - st.volumes[t.volume].edge[0].eval(t.t1)), 1e-6f);
+    } else {
+      EXPECT_EQ(t.t1, texels[i - 1].t1) << "parts of one piece";
+    }
+    EXPECT_LT(glm::length(t.corners[4] - st.volumes[t.volume].eval(t.lo.x, t.lo.y, t.t1)), 1e-5f);
+    if (t.lo == Vec2(0.0f)) {
+      EXPECT_LT(glm::length(t.corners[4] - st.volumes[t.volume].edge[0].eval(t.t1)), 1e-6f);
+    }
   }
 }
 

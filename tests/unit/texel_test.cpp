@@ -11,6 +11,7 @@
 #include "core/rng.h"
 #include "render/texels.h"
 #include "scene/model.h"
+#include "style/style.h"
 
 using namespace tressel;
 
@@ -383,7 +384,7 @@ TEST(Texel, HairEndsAndRootsAreCutFinerThanTheRest) {
     const uint32_t v = m.strands.volume[h];
     lo[v] = std::min(lo[v], m.strands.t_end[h]), hi[v] = std::max(hi[v], m.strands.t_end[h]);
   }
-  auto straightness = [&](const hair::StraightTexel& tx) {
+  auto straightness = [&](const hair::StraightTexel& tx) {  // of a whole piece
     const CurlyVolume& vol = m.styled.volumes[tx.volume];
     float dev = 0;
     for (int e = 0; e < 4; ++e)
@@ -403,6 +404,13 @@ TEST(Texel, HairEndsAndRootsAreCutFinerThanTheRest) {
   for (const auto& tx : coarse) uniform_cut[tx.volume].push_back({tx.t0, tx.t1});
   size_t at_ends = 0, roots = 0;
   for (const auto& tx : fine) {
+    // The parts of a fold (cut across, Texel.AFoldedVolumeIsCutAtItsFold) are checked
+    // through their piece: its part at (u, v) = (0, 0) has the piece's corner 0.
+    if (tx.lo != Vec2(0.0f)) continue;
+    hair::StraightTexel piece = tx;
+    for (size_t e = 0; e < 4; ++e)
+      piece.corners[e] = m.styled.volumes[tx.volume].edge[e].eval(tx.t0),
+      piece.corners[4 + e] = m.styled.volumes[tx.volume].edge[e].eval(tx.t1);
     // Where hairs end, and the piece that leaves the scalp.
     const bool ends = tx.t0 == 0 || (tx.t1 > lo[tx.volume] && tx.t0 < hi[tx.volume]);
     at_ends += ends;
@@ -411,7 +419,7 @@ TEST(Texel, HairEndsAndRootsAreCutFinerThanTheRest) {
     for (auto [a, b] : uniform_cut[tx.volume]) inside = inside || (a <= tx.t0 && tx.t1 <= b);
     EXPECT_TRUE(inside) << "volume " << tx.volume << " t " << tx.t0 << ".." << tx.t1;
     if (tx.t1 - tx.t0 < 1.0f / 2048) continue;  // the cut's floor on a piece's length
-    EXPECT_LE(straightness(tx), (ends ? p.tip_tolerance : p.tolerance) * 1.0001f)
+    EXPECT_LE(straightness(piece), (ends ? p.tip_tolerance : p.tolerance) * 1.0001f)
         << "volume " << tx.volume << " t " << tx.t0 << ".." << tx.t1;
   }
   EXPECT_EQ(roots, m.styled.volumes.size());        // one root piece a volume
@@ -589,4 +597,61 @@ TEST(Texel, LightCacheIsFilledWhenReadAndTheSameInAnyOrder) {
   EXPECT_GT(forward.cache_filled(), 60u);
   EXPECT_LE(forward.cache_filled(), in_60) << "only the texels read are filled";
   EXPECT_EQ(forward.cache_filled(), backward.cache_filled());
+}
+
+TEST(Texel, AFoldedVolumeIsCutAtItsFold) {
+  // A volume whose u = 1 side is turned over (its two edges there swapped in v): its
+  // cross-section folds over itself at u = 1 / 1.2, where d/dv vanishes, and space
+  // between y = 0.4 and 0.6 holds two layers of its hair. A straight texel of it
+  // would turn both ways inside, and its inverse map find one of the two layers: the
+  // texels must be cut there into two that each turn one way, whose corners lie on
+  // the volume. (Before, the long style's skin under its side hair took 15 to 20%
+  // too little of the hair's shadow where its volumes fold; docs/TEXELS.md.)
+  auto line = [](Vec3 a, Vec3 b) {
+    BezierChain c;
+    for (int k = 0; k < 4; ++k) c.points.push_back(glm::mix(a, b, k / 3.0f));
+    return c;
+  };
+  auto texels_of = [&](float y1, float y3) {
+    CurlyVolume vol;
+    vol.edge[0] = line(Vec3(0, 0, 0), Vec3(0, 0, 1));
+    vol.edge[1] = line(Vec3(1, y1, 0), Vec3(1, y1, 1));
+    vol.edge[2] = line(Vec3(0, 1, 0), Vec3(0, 1, 1));
+    vol.edge[3] = line(Vec3(1, y3, 0), Vec3(1, y3, 1));
+    style::Styled st;
+    st.volumes = {vol};
+    return std::make_pair(vol, hair::straight_texels(st, 0.1f));
+  };
+  const auto [flat, whole] = texels_of(0.0f, 1.0f);
+  ASSERT_EQ(whole.size(), 1u) << "a volume that does not fold stays whole";
+  EXPECT_EQ(whole[0].lo, Vec2(0.0f));
+  EXPECT_EQ(whole[0].hi, Vec2(1.0f));
+  const auto [vol, parts] = texels_of(0.6f, 0.4f);
+  ASSERT_EQ(parts.size(), 2u);
+  EXPECT_EQ(parts[0].lo, Vec2(0.0f));
+  EXPECT_NEAR(parts[0].hi.x, 1 / 1.2f, 1e-3f);
+  EXPECT_EQ(parts[0].hi.y, 1.0f);
+  EXPECT_EQ(parts[1].lo.x, parts[0].hi.x);
+  EXPECT_EQ(parts[1].hi, Vec2(1.0f));
+  for (const hair::StraightTexel& tx : parts) {
+    int pos = 0, neg = 0;
+    for (int k = 0; k < 125; ++k) {
+      const Vec3 p(0.1f + 0.2f * float(k % 5), 0.1f + 0.2f * float(k / 5 % 5),
+                   0.25f * float(k / 25));
+      const auto J = hair::texel_jacobian(tx, p);
+      const float det = glm::dot(glm::cross(J[0], J[1]), J[2]);
+      pos += det > 0, neg += det < 0;
+    }
+    EXPECT_TRUE(pos == 0 || neg == 0) << pos << " turn one way, " << neg << " the other";
+    for (int c = 0; c < 8; ++c) {
+      const Vec2 uv = tx.volume_uv(float(c & 1), float(c >> 1 & 1));
+      EXPECT_LT(glm::length(tx.corners[size_t(c)] - vol.eval(uv.x, uv.y, c < 4 ? 0.0f : 1.0f)),
+                1e-6f);
+    }
+    // A point of the part's own (u, v) is the volume's point at the part's share of it.
+    const Vec2 uv = tx.volume_uv(0.3f, 0.7f);
+    EXPECT_LT(
+        glm::length(hair::texel_point(tx, Vec3(0.3f, 0.7f, 0.5f)) - vol.eval(uv.x, uv.y, 0.5f)),
+        1e-5f);
+  }
 }

@@ -5,6 +5,7 @@
 //
 // Every criterion splits a curly volume along t, as hair::straight_texels does, until
 // each piece passes; the first is hair::straight_texels' own, checked against it.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <functional>
@@ -75,6 +76,7 @@ float thinnest_side(const CurlyVolume& v, float t) {
 struct Styles {
   std::vector<CurlyVolume> volume[2];  ///< short, long
   size_t library[2] = {0, 0};          ///< hair::straight_texels at 0.1, for the check
+  size_t with_folds[2] = {0, 0};       ///< the same with the parts of folded pieces
 };
 
 void sweep(const Styles& s, const char* name, const std::vector<float>& settings,
@@ -100,7 +102,12 @@ int main() {
     accel::Device device;
     scene::Model m = scene::build_model(sc, device);
     s.volume[i] = m.styled.volumes;
-    s.library[i] = hair::straight_texels(m.styled, 0.1f).size();
+    // Pieces along t: a piece cut across at a fold (StraightTexel::lo, hi) counts once,
+    // by its part at (u, v) = (0, 0); the criteria below cut along t only.
+    const auto texels = hair::straight_texels(m.styled, 0.1f);
+    s.library[i] = size_t(std::count_if(texels.begin(), texels.end(),
+                                        [](const auto& tx) { return tx.lo == Vec2(0.0f); }));
+    s.with_folds[i] = texels.size();
   }
   std::printf("paper: short 19116, long 35856, long/short 1.876\n\n");
   sweep(s, "chord deviation / mean cross-section diagonal (hair::straight_texels)",
@@ -109,8 +116,10 @@ int main() {
             return max_deviation(v, a, b) <= tol * std::max(diagonal_size(v, a, b), 1e-6f);
           };
         });
-  std::printf("  (hair::straight_texels at 0.1: short %zu, long %zu)\n", s.library[0],
-              s.library[1]);
+  std::printf(
+      "  (hair::straight_texels at 0.1: short %zu, long %zu pieces along t; %zu and %zu texels "
+      "with the parts of the pieces cut across where the volume folds)\n",
+      s.library[0], s.library[1], s.with_folds[0], s.with_folds[1]);
   sweep(s, "chord deviation / thinnest cross-section side", {0.1f, 0.05f, 0.03f, 0.02f},
         [](float tol) -> Criterion {
           return [tol](const CurlyVolume& v, float a, float b) {

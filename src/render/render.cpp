@@ -490,7 +490,7 @@ void warm_texel_shadows(const RenderInput& in, int stride) {
     const Vec3 x = cam.eye + h->t * dir;
     const uint32_t hair = in.curves->segment_hair[h->prim];
     for (const scene::Light& l : sc.lights)
-      if (l.shadows && in.texel_shadows->cached(size_t(&l - sc.lights.data())))
+      if (in.texel_shadows->cached(size_t(&l - sc.lights.data())))
         shader.hair_visibility(l, x, Shader::sample_light(l, x), hair, *h);
   });
 }

@@ -106,8 +106,9 @@ void warm_texel_shadows(const RenderInput& in, int stride);
 /// The pixel spacing of warm_texel_shadows's pass. A strand hit reads one texel (its
 /// own t), a texel march several, so the strands' pass is denser than the texels'
 /// (TexelIntegrator::kWarmStride): on the default scene at 1024^2 every other pixel
-/// finds 1,619 of the 2,337 texels the render reads, every 4th 1,211; the camera ray
-/// of a strand costs little beside the fills it saves the render.
+/// finds 1,619 of the 2,337 texels the render reads, every 4th 1,211 (1,747 of 2,609
+/// every other pixel since folds are cut across); the camera ray of a strand costs
+/// little beside the fills it saves the render.
 constexpr int kTexelShadowWarmStride = 2;
 
 /// The bench's baseline: the same camera samples traced with bare Embree (a

@@ -127,6 +127,8 @@ struct TexelStack {
   render::TexelIntegrator integrator;
   size_t warmed = 0;    ///< texels whose light cache the sparse pass before the render filled
   int warm_stride = 0;  ///< that pass's pixel spacing
+  /// After the sparse pass (every `stride`th pixel) that fills the light cache.
+  void warmed_by(int stride) { warmed = integrator.cache_filled(), warm_stride = stride; }
   TexelStack(const scene::Scene& sc, const scene::Model& model, accel::Device& device,
              bool progress, bool camera_rays, const CancelFlag* cancel)
       : texels(hair::make_texel_set(model.styled, model.strands, sc.hair, scene::texel_params(sc))),
@@ -264,8 +266,7 @@ void render_strands(const scene::Scene& sc, const scene::Model& model, accel::De
   }
   if (stack) {
     render::warm_texel_shadows(in, render::kTexelShadowWarmStride);
-    stack->warmed = stack->integrator.cache_filled();
-    stack->warm_stride = render::kTexelShadowWarmStride;
+    stack->warmed_by(render::kTexelShadowWarmStride);
   }
   r.prepare_seconds = seconds_since(t0);
   r.image = render::render(in, &rs, progress);
@@ -294,9 +295,8 @@ void render_texels(const scene::Scene& sc, const scene::Model& model, accel::Dev
   TexelStack stack(sc, model, device, progress, true, cancel);
   r.geometry_bytes =
       size_t(std::max<int64_t>(0, device.memory_bytes() - embree_before)) + stack.bytes();
-  stack.integrator.warm_cache();
-  stack.warmed = stack.integrator.cache_filled();
-  stack.warm_stride = render::TexelIntegrator::kWarmStride;
+  stack.integrator.warm_cache(render::TexelIntegrator::kWarmStride);
+  stack.warmed_by(render::TexelIntegrator::kWarmStride);
   r.prepare_seconds = seconds_since(t0);
   render::RenderStats rs;
   r.image = stack.integrator.render(&rs, progress);

@@ -187,7 +187,7 @@ std::vector<StraightTexel> straight_texels(const style::Styled& styled, const St
 
 namespace {
 
-/// The sign of the texel's Jacobian determinant at (u, v, s): which way its map turns.
+/// The texel's Jacobian determinant at (u, v, s): its sign says which way the map turns.
 float jacobian_det(const StraightTexel& tx, float u, float v, float s) {
   const auto J = texel_jacobian(tx, Vec3(u, v, s));
   return glm::dot(glm::cross(J[0], J[1]), J[2]);

@@ -409,12 +409,28 @@ void TexelIntegrator::build_cache(bool progress_enabled) {
 }
 
 void TexelIntegrator::fill_texel(uint32_t k) const {
-  uint8_t state = kEmpty;
-  if (!filled_[k].compare_exchange_strong(state, kFilling, std::memory_order_acquire)) {
-    // Another thread is filling it (for a few dozen shadow rays): wait for its values.
-    while (filled_[k].load(std::memory_order_acquire) != kFilled) std::this_thread::yield();
-    return;
+  for (;;) {
+    uint8_t state = kEmpty;
+    if (filled_[k].compare_exchange_strong(state, kFilling, std::memory_order_acquire)) break;
+    // Another thread is filling it (for a few dozen shadow rays): wait for its values,
+    // or, should it fail, fill it here.
+    while (state == kFilling) {
+      std::this_thread::yield();
+      state = filled_[k].load(std::memory_order_acquire);
+    }
+    if (state == kFilled) return;
   }
+  try {
+    compute_texel(k);
+  } catch (...) {
+    filled_[k].store(kEmpty, std::memory_order_release);  // no thread waits on it forever
+    throw;
+  }
+  filled_count_.fetch_add(1, std::memory_order_relaxed);
+  filled_[k].store(kFilled, std::memory_order_release);
+}
+
+void TexelIntegrator::compute_texel(uint32_t k) const {
   const scene::Scene& sc = *in_.scene;
   const hair::TexelSet& ts = *in_.texels;
   const hair::StraightTexel& tx = ts.texels[k];
@@ -498,8 +514,6 @@ void TexelIntegrator::fill_texel(uint32_t k) const {
       p[1] = head;
     }
   }
-  filled_count_.fetch_add(1, std::memory_order_relaxed);
-  filled_[k].store(kFilled, std::memory_order_release);
 }
 
 void TexelIntegrator::warm_cache(int stride) const {

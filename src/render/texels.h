@@ -315,6 +315,8 @@ class TexelIntegrator {
   /// is a function of its world point alone, so the image is the same on any thread
   /// count and in any order of reads.
   void fill_texel(uint32_t k) const;
+  /// fill_texel's work: texel k's points, for every shadowed light, into cache_.
+  void compute_texel(uint32_t k) const;
   static constexpr uint8_t kEmpty = 0, kFilling = 1, kFilled = 2;
   /// What the texel render's samples of one pixel share about the skin's shadow: the
   /// pixel's centre ray, where it meets the skin (found when first needed), and per

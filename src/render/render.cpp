@@ -87,32 +87,43 @@ accel::CurveSet make_curve_set(const hair::Strands& strands, float opacity, int 
   accel::CurveSet cs;
   splits = splits > 0 ? splits : auto_curve_splits(strands.segments());
   cs.splits = splits;
-  cs.hair_opacity.assign(strands.size(), opacity);
+  const size_t hairs = strands.size();
+  cs.hair_opacity.assign(hairs, opacity);
   cs.hair_color = strands.color;
-  cs.hair_color.resize(strands.size(), Vec3(-1));
-  for (size_t h = 0; h < strands.size(); ++h) {
-    BezierChain c = strands.chain(h);
-    const int n = c.segments();
-    const float r0 = strands.radius[strands.offset[h]],
-                r1 = strands.radius[strands.offset[h + 1] - 1];
-    const int pieces = n * splits;
-    auto radius_at = [&](float t) { return r0 + (r1 - r0) * t; };  // hair radii are linear in t
-    uint32_t base = uint32_t(cs.control.size());
-    cs.control.push_back(Vec4(c.points[0], r0));
-    for (int s = 0; s < n; ++s) {
-      CubicBezier seg = c.segment(s);
-      for (int k = 0; k < splits; ++k) {
-        CubicBezier piece = seg.sub(float(k) / splits, float(k + 1) / splits);
-        int index = s * splits + k;
-        for (int j = 1; j <= 3; ++j) {
-          float t = (float(index) + j / 3.0f) / float(pieces);
-          cs.control.push_back(Vec4(piece.p[j], radius_at(t)));
+  cs.hair_color.resize(hairs, Vec3(-1));
+  // Hair h's segments start at (offset[h] - h) / 3 (each chain has 3 n + 1 points), so
+  // its pieces start at `splits` times that and its control points at 3 times that plus
+  // h (its own first point before each piece's three): every hair writes its own slots,
+  // in parallel, and the arrays are the same on any thread count.
+  const auto first_piece = [&](size_t h) { return size_t(splits) * ((strands.offset[h] - h) / 3); };
+  const size_t pieces = hairs ? first_piece(hairs) : 0;
+  cs.control.resize(hairs + 3 * pieces);
+  cs.segment_first.resize(pieces);
+  cs.segment_hair.resize(pieces);
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, hairs, 1024), [&](const auto& range) {
+    for (size_t h = range.begin(); h != range.end(); ++h) {
+      const Vec3* p = &strands.points[strands.offset[h]];
+      const int n = int((strands.offset[h + 1] - strands.offset[h] - 1) / 3);
+      const float r0 = strands.radius[strands.offset[h]],
+                  r1 = strands.radius[strands.offset[h + 1] - 1];
+      const float count = float(n * splits);
+      auto radius_at = [&](float t) { return r0 + (r1 - r0) * t; };  // hair radii are linear in t
+      const size_t piece0 = first_piece(h), base = h + 3 * piece0;
+      cs.control[base] = Vec4(p[0], r0);
+      for (int s = 0; s < n; ++s) {
+        const CubicBezier seg{{p[3 * s], p[3 * s + 1], p[3 * s + 2], p[3 * s + 3]}};
+        for (int k = 0; k < splits; ++k) {
+          const CubicBezier piece = seg.sub(float(k) / splits, float(k + 1) / splits);
+          const size_t index = size_t(s * splits + k);
+          for (int j = 1; j <= 3; ++j)
+            cs.control[base + 3 * index + size_t(j)] =
+                Vec4(piece.p[j], radius_at((float(index) + j / 3.0f) / count));
+          cs.segment_first[piece0 + index] = uint32_t(base + 3 * index);
+          cs.segment_hair[piece0 + index] = uint32_t(h);
         }
-        cs.segment_first.push_back(base + 3 * uint32_t(index));
-        cs.segment_hair.push_back(uint32_t(h));
       }
     }
-  }
+  });
   return cs;
 }
 

@@ -199,6 +199,43 @@ TEST(Render, AutoCurveSplitsFollowTheSegmentCount) {
   EXPECT_EQ(b.segment_first.size(), 4u);
 }
 
+TEST(Render, CurveSetPiecesFollowEachHairsChain) {
+  // make_curve_set fills each hair's slots in parallel from offsets computed up front:
+  // every BVH piece must still be its part of its own hair's chain, in order, with the
+  // hair's radius linear along it, whatever the hairs' segment counts (uneven tips and
+  // a style cut give chains of different lengths).
+  scene::Scene sc = scene::default_scene();
+  sc.hair.count = 3000;
+  accel::Device device(1);
+  scene::Model m = scene::build_model(sc, device);
+  const hair::Strands& s = m.strands;
+  for (int splits : {1, 3}) {
+    const accel::CurveSet cs = render::make_curve_set(s, 0.5f, splits);
+    ASSERT_EQ(cs.segment_first.size(), s.segments() * size_t(splits));
+    ASSERT_EQ(cs.control.size(), s.size() + 3 * cs.segment_first.size());
+    size_t piece = 0;
+    for (size_t h = 0; h < s.size(); ++h) {
+      const BezierChain c = s.chain(h);
+      const float r0 = s.radius[s.offset[h]], r1 = s.radius[s.offset[h + 1] - 1];
+      const int n = c.segments() * splits;
+      for (int i = 0; i < n; ++i, ++piece) {
+        ASSERT_EQ(cs.segment_hair[piece], h);
+        const uint32_t f = cs.segment_first[piece];
+        if (i > 0) {
+          ASSERT_EQ(f, cs.segment_first[piece - 1] + 3);  // a hair's pieces chain
+        }
+        for (float x : {0.0f, 0.3f, 1.0f}) {
+          const CubicBezier b{{Vec3(cs.control[f]), Vec3(cs.control[f + 1]),
+                               Vec3(cs.control[f + 2]), Vec3(cs.control[f + 3])}};
+          const float along = (float(i) + x) / float(n);  // chain parameter
+          EXPECT_LT(glm::length(b.eval(x) - c.eval(along)), 1e-5f) << h << " " << i;
+        }
+        EXPECT_NEAR(cs.control[f + 3].w, r0 + (r1 - r0) * float(i + 1) / float(n), 1e-7f);
+      }
+    }
+  }
+}
+
 TEST(Render, CompactCurveBvhDrawsTheSameImage) {
   // Past a million BVH pieces the curves get Embree's compact BVH (leaves index the
   // control points instead of copying them); here both are forced on a small scene.

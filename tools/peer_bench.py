@@ -4,8 +4,10 @@ Renders one Tressel scene in Tressel and in Mitsuba 3, one after the other, with
 same strands (tressel export .txt), the same head (tressel export .head.obj), the same
 camera, the scene's first shadowed light (the only light in both), its resolution and
 spp; Mitsuba runs its `direct` integrator with one emitter sample and its `hair` BSDF.
-Prints both render times (median of --runs), both processes' peak memory, their
-ratios, and writes the two images side by side. Asserts nothing: a tool for people.
+Tressel renders once per run with each curve shape of --shapes (render.curve_shape:
+round tubes, flat ray-facing ribbons), one after the other. Prints the render times
+(median of --runs), the processes' peak memory, the ratios to Mitsuba's, and writes the
+first shape's image and Mitsuba's side by side. Asserts nothing: a tool for people.
 """
 import argparse
 import json
@@ -164,6 +166,9 @@ def main():
     p.add_argument("--tressel", required=True)
     p.add_argument("--scene", default=None, help="default: scenes/short_hair_scanned.json")
     p.add_argument("--runs", type=int, default=3)
+    p.add_argument("--shapes", default="round,flat",
+                   help="Tressel's render.curve_shape values to time, comma-separated "
+                   "(default round,flat; the picture shows the first)")
     p.add_argument("--width", type=int, default=None, help="default: the scene's")
     p.add_argument("--height", type=int, default=None, help="default: the scene's")
     p.add_argument("--spp", type=int, default=None, help="default: the scene's")
@@ -190,9 +195,18 @@ def main():
                        check=True).stdout
     defaults = json.loads(re.sub(r"^\s*//.*$", "", d, flags=re.M))
     light = first_shadowed_light({"lights": sc.get("lights", defaults["lights"])})
+    shapes = [s for s in a.shapes.split(",") if s]
+    if not shapes or any(s not in ("round", "flat") for s in shapes):
+        raise SystemExit(f"peer-bench: --shapes: a comma-separated list of round, flat "
+                         f"(got {a.shapes!r})")
     t = tressel_scene(a, sc, os.path.dirname(scene_path), work, light)
-    scene_file = os.path.join(work, "scene.json")
-    json.dump(t, open(scene_file, "w"), indent=2)
+    scene_files = {}
+    for s in shapes:
+        t["render"]["curve_shape"] = s
+        t["output"]["path"] = os.path.join(work, f"tressel_{s}.exr")
+        scene_files[s] = os.path.join(work, f"scene_{s}.json")
+        json.dump(t, open(scene_files[s], "w"), indent=2)
+    scene_file = scene_files[shapes[0]]
     # The dry run says the frame size (the scene's or the overrides).
     dry = subprocess.run([a.tressel, "render", scene_file, "--dry-run"], capture_output=True,
                          text=True, check=True).stdout
@@ -217,10 +231,16 @@ def main():
 
     print(f"scene {scene_path}: {width}x{height}, {spp} spp, one directional light with "
           f"shadows; {a.runs} runs each, one renderer after the other")
-    tr, tw, tm, stats = [], [], [], ""
+    tr = {s: [] for s in shapes}
+    tw = {s: [] for s in shapes}
+    tm = {s: [] for s in shapes}
+    stats = ""
     for _ in range(a.runs):
-        r, w, m, stats = tressel_render(a, scene_file, os.path.join(work, "tressel.exr"), work)
-        tr.append(r), tw.append(w), tm.append(m)
+        for s in shapes:
+            r, w, m, st = tressel_render(a, scene_files[s],
+                                         os.path.join(work, f"tressel_{s}.exr"), work)
+            tr[s].append(r), tw[s].append(w), tm[s].append(m)
+            stats = stats or st
     hairs = re.search(r"^\s+hairs\s+(\d+)", stats, flags=re.M)
     out, _, m_mem = run_measured([sys.executable, os.path.abspath(__file__), "--root", a.root,
                                   "--tressel", a.tressel, "--mitsuba-child", spec_file,
@@ -231,17 +251,20 @@ def main():
     first = float(re.search(r"^mitsuba_first (\S+)$", out, flags=re.M).group(1))
     print(f"hairs {hairs.group(1) if hairs else '?'}")
     print(f"{'':32} {'render s (median)':>18} {'runs':>24} {'peak MB':>9}")
-    print(f"{'Tressel (fibre shadows)':32} {median(tr):18.3f} "
-          f"{' '.join(f'{x:.3f}' for x in tr):>24} {max(tm):9.0f}")
+    for s in shapes:
+        print(f"{'Tressel ' + s + ' (fibre shadows)':32} {median(tr[s]):18.3f} "
+              f"{' '.join(f'{x:.3f}' for x in tr[s]):>24} {max(tm[s]):9.0f}")
     print(f"{'Mitsuba 3 (direct, 1 emitter)':32} {median(mt):18.3f} "
           f"{' '.join(f'{x:.3f}' for x in mt):>24} {m_mem:9.0f}")
-    print(f"ratio Tressel / Mitsuba: render {median(tr) / median(mt):.3f}, peak memory "
-          f"{max(tm) / m_mem:.3f}")
+    for s in shapes:
+        print(f"ratio Tressel {s} / Mitsuba: render {median(tr[s]) / median(mt):.3f}, peak "
+              f"memory {max(tm[s]) / m_mem:.3f}")
+    walls = ", ".join(f"{s} {median(tw[s]):.3f} s" for s in shapes)
     print(f"(Tressel's render is its renderer alone, from its stats; its process wall time, "
-          f"with modeling and BVH, median {median(tw):.3f} s. Mitsuba's is mi.render after a "
+          f"with modeling and BVH, median: {walls}. Mitsuba's is mi.render after a "
           f"first render that compiles its kernels, {first:.3f} s, not counted.)")
     png = a.image or os.path.join(a.root, "docs", "images", "peer_mitsuba.png")
-    side_by_side(a, os.path.join(work, "tressel.exr"), spec["out"], png)
+    side_by_side(a, os.path.join(work, f"tressel_{shapes[0]}.exr"), spec["out"], png)
     print(f"wrote {png} (Tressel | Mitsuba 3)")
     return 0
 

@@ -365,6 +365,7 @@ float MeshQuery::signed_distance(const Vec3& p) const {
 namespace {
 
 constexpr int kInlineHairs = 48;
+constexpr int kFlatTessellation = 8;  ///< linear ribbon pieces per flat curve piece
 
 /// Embree 3 idiom: the intersect context is the first member, so the filter can
 /// cast its context pointer back to this struct.
@@ -428,12 +429,17 @@ RenderScene::RenderScene(Device& device, const TriMesh* head, const CurveSet* ha
     rtcReleaseGeometry(g);
   }
   if (hair && !hair->segment_first.empty()) {
-    RTCGeometry g = rtcNewGeometry(dev, RTC_GEOMETRY_TYPE_ROUND_BEZIER_CURVE);
+    RTCGeometry g = rtcNewGeometry(dev, options.flat_curves ? RTC_GEOMETRY_TYPE_FLAT_BEZIER_CURVE
+                                                            : RTC_GEOMETRY_TYPE_ROUND_BEZIER_CURVE);
     rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT4,
                                hair->control.data(), 0, sizeof(Vec4), hair->control.size());
     rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT,
                                hair->segment_first.data(), 0, sizeof(uint32_t),
                                hair->segment_first.size());
+    // Embree draws a flat curve as linear ribbon pieces, 4 to a curve by default; 8 come
+    // closer to the tube (against round tubes at 1024 x 1024, RMSE 0.0036 -> 0.0026) at
+    // no measurable cost (docs/PERFORMANCE.md).
+    if (options.flat_curves) rtcSetGeometryTessellationRate(g, float(kFlatTessellation));
     if (options.transmittance_filter) rtcSetGeometryOccludedFilterFunction(g, shadow_filter);
     rtcCommitGeometry(g);
     rtcAttachGeometryByID(s, g, 1);

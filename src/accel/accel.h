@@ -104,7 +104,8 @@ struct CurveSet {
   size_t hairs() const { return hair_opacity.size(); }
 };
 
-/// The render scene: the head (geom 0) and the hair as round Bézier curves (geom 1).
+/// The render scene: the head (geom 0) and the hair as Bézier curves (geom 1), round
+/// tubes or ray-facing flat ribbons (Options::flat_curves).
 class RenderScene {
  public:
   struct Options {
@@ -120,6 +121,13 @@ class RenderScene {
     /// indirection saves) and traces about 8% slower; below, the copying leaves are
     /// faster overall (tools/bench, docs/PERFORMANCE.md). 0: always compact.
     size_t compact_pieces = size_t(1) << 20;
+    /// The curves as Embree's flat ribbons that face each ray
+    /// (RTC_GEOMETRY_TYPE_FLAT_BEZIER_CURVE) instead of round tubes: the same centre
+    /// line and width across the ray, so the same silhouettes and the same fibres
+    /// crossed by a shadow ray; a hit lies in the ribbon (Hit::v in [-1, 1] across it,
+    /// Hit::ng along the tangent) where a tube's lies on its surface. Faster to
+    /// intersect (render.curve_shape "flat"; docs/PERFORMANCE.md).
+    bool flat_curves = false;
   };
   RenderScene(Device& device, const TriMesh* head, const CurveSet* hair, const Options& options);
   ~RenderScene();
@@ -138,6 +146,8 @@ class RenderScene {
                       uint32_t skip_hair) const;
   /// Plain any-hit occlusion (no filter semantics beyond what is installed).
   bool occluded(const Vec3& org, const Vec3& dir, float tnear, float tfar) const;
+  /// Whether the curves are flat ribbons (Options::flat_curves).
+  bool flat_curves() const { return options_.flat_curves; }
 
   double build_seconds() const { return build_seconds_; }
   /// Whether the curves were built as Embree's compact BVH (Options::compact_pieces).

@@ -79,6 +79,12 @@ std::vector<std::string> render_channels(const scene::Scene& sc) {
   return ch;
 }
 
+accel::RenderScene::Options render_scene_options(const scene::RenderSettings& settings) {
+  accel::RenderScene::Options o;
+  o.flat_curves = settings.curve_shape == scene::CurveShape::flat;
+  return o;
+}
+
 int auto_curve_splits(size_t segments) {
   return segments < 1000000 ? 4 : 3;
 }
@@ -196,6 +202,7 @@ struct Shader {
     float len = glm::length(T);
     T = len > 0 ? T / len : glm::normalize(glm::cross(dir, Vec3(0, 1, 0)) + Vec3(1e-3f));
     Vec3 x = org + h.t * dir;
+    if (in.accel->flat_curves()) x = on_tube(h, T, dir, x);
     uint32_t hair = cs.segment_hair[h.prim];
     if (chiang) return shade_chiang(h, T, x, dir, hair);
     scene::KajiyaKay m = sc.material.hair;
@@ -269,7 +276,7 @@ struct Shader {
   /// fibre's albedo), direct lighting, and render.bounces path-traced bounces.
   Vec3 shade_chiang(const accel::Hit& h, const Vec3& T, const Vec3& x, const Vec3& dir,
                     uint32_t hair) {
-    const FibreFrame fr = fibre_frame(T, -dir, h.ng);
+    const FibreFrame fr = hit_frame(h, T, dir, x);
     Vec3 albedo;
     const Chiang m = hair_chiang(hair, &albedo);
     const Vec3 ambient = sc.render.ambient * albedo;
@@ -288,16 +295,46 @@ struct Shader {
   /// at the hit, just past the tube of its radius there (so that a transmitted ray
   /// does not hit its own fibre's far side).
   Vec3 exit_point(const accel::Hit& h, const Vec3& T, const Vec3& wi) const {
+    const Vec4 c = centre(h);
+    const float sin_t = std::max(0.05f, std::sqrt(std::max(0.0f, 1 - sqr(glm::dot(wi, T)))));
+    return Vec3(c) + wi * (1.02f * c.w / sin_t + 1e-5f * (1 + glm::length(Vec3(c))));
+  }
+  static float sqr(float x) { return x * x; }
+
+  /// The curve's centre and radius (x y z r) at a fibre hit.
+  Vec4 centre(const accel::Hit& h) const {
     const accel::CurveSet& cs = *in.curves;
     const uint32_t f = cs.segment_first[h.prim];
     const float t = h.u, s = 1 - t;
     const float b[4] = {s * s * s, 3 * s * s * t, 3 * s * t * t, t * t * t};
     Vec4 c(0);
     for (int k = 0; k < 4; ++k) c += b[k] * cs.control[f + uint32_t(k)];
-    const float sin_t = std::max(0.05f, std::sqrt(std::max(0.0f, 1 - sqr(glm::dot(wi, T)))));
-    return Vec3(c) + wi * (1.02f * c.w / sin_t + 1e-5f * (1 + glm::length(Vec3(c))));
+    return c;
   }
-  static float sqr(float x) { return x * x; }
+
+  /// The chiang frame of a fibre hit at x seen along dir. A round tube's hit gives its
+  /// offset h across the fibre through its surface normal; a flat ribbon's lies across
+  /// the centre line in the plane of the frame's x and y, so h is its offset along y
+  /// over the radius (the same h: the tube's surface point over that offset).
+  /// A flat ribbon's hit at x moved onto the round tube it stands for: the tube's point
+  /// facing the ray at the same offset across the fibre, where a round curve's hit
+  /// would be. Shadow rays then start where a tube's do (from the ribbon, a radius
+  /// further back, they would pass some neighbours a tube's rays cross and cross others).
+  Vec3 on_tube(const accel::Hit& h, const Vec3& T, const Vec3& dir, const Vec3& x) const {
+    const Vec4 c = centre(h);
+    const FibreFrame fr = fibre_frame(T, -dir, T);  // the frame alone (no normal: h unused)
+    const float off = c.w > 0 ? std::clamp(glm::dot(x - Vec3(c), fr.y) / c.w, -1.0f, 1.0f) : 0.0f;
+    return Vec3(c) + c.w * (off * fr.y + std::sqrt(std::max(0.0f, 1 - off * off)) * fr.z);
+  }
+
+  FibreFrame hit_frame(const accel::Hit& h, const Vec3& T, const Vec3& dir, const Vec3& x) const {
+    FibreFrame fr = fibre_frame(T, -dir, h.ng);
+    if (in.accel->flat_curves()) {
+      const Vec4 c = centre(h);
+      fr.h = c.w > 0 ? std::clamp(glm::dot(x - Vec3(c), fr.y) / c.w, -1.0f, 1.0f) : 0.0f;
+    }
+    return fr;
+  }
 
   /// render.bounces bounces from a camera ray's fibre hit: each samples the chiang
   /// model (lobe, M_p, N_p), traces the ray and adds the direct light where it lands
@@ -325,7 +362,7 @@ struct Shader {
       ++bounce_rays;
       auto next = in.accel->intersect(o, wi, 0.0f, INFINITY);
       if (!next) break;
-      const Vec3 x = o + next->t * wi;
+      Vec3 x = o + next->t * wi;
       if (next->geom != 1) {  // the skin, lit directly (its ambient left out)
         Vec3 amb(0);
         const Vec3 skin = detail::shade_skin(
@@ -339,7 +376,9 @@ struct Shader {
       }
       h = *next, dir = wi;
       const uint32_t hair = in.curves->segment_hair[h.prim];
-      fr = fibre_frame(hit_tangent(h, dir), -dir, h.ng);
+      const Vec3 T = hit_tangent(h, dir);
+      if (in.accel->flat_curves()) x = on_tube(h, T, dir, x);
+      fr = hit_frame(h, T, dir, x);
       Vec3 albedo;
       m = hair_chiang(hair, &albedo);
       L += beta * chiang_direct(m, fr, x, dir, hair, h, nullptr, false);

@@ -38,6 +38,8 @@ int auto_curve_splits(size_t segments);
 /// Converts strands to Embree curves, each segment split exactly into `splits`
 /// de Casteljau pieces (same curve; smaller boxes trace faster); 0: auto_curve_splits.
 accel::CurveSet make_curve_set(const hair::Strands& strands, float opacity, int splits);
+/// The render scene's options that the scene's settings choose (render.curve_shape).
+accel::RenderScene::Options render_scene_options(const scene::RenderSettings& settings);
 
 struct RenderStats {
   double seconds = 0;

@@ -25,6 +25,11 @@ const std::vector<std::string>& shadow_method_names() {
   return names;
 }
 
+const std::vector<std::string>& curve_shape_names() {
+  static const std::vector<std::string> names{"round", "flat"};
+  return names;
+}
+
 const std::vector<std::string>& render_mode_names() {
   static const std::vector<std::string> names{"strands", "texels", "raster", "auto"};
   return names;
@@ -210,6 +215,7 @@ const std::string& default_scene_json() {
     "ambient": [0.07, 0.07, 0.08],
     "exposure": 1.0,
     "curve_splits": "auto",
+    "curve_shape": "round",
     "bounces": 0,
     "texel": { "tolerance": 0.1, "tip_tolerance": 0.03, "density_resolution": 8, "steps": 4,
                "light_samples": 3, "light_samples_along": 3 }
@@ -575,6 +581,7 @@ void read_render(ReadContext& ctx, const json* j, RenderSettings& s) {
                   "must be \"auto\" or an integer in [1, 16] (got " + v->dump() + ")");
     }
   }
+  r.enumeration("curve_shape", s.curve_shape, curve_shape_names());
   r.integer("bounces", s.bounces, 0, 64);
   if (const json* b = r.take("pixel_bounds")) {
     // [x0, x1, y0, y1], half-open pixel ranges; checked against the size in validate.

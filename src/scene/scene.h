@@ -133,6 +133,14 @@ const std::vector<std::string>& render_mode_names();
 enum class ShadowMethod { fibres, texels };
 const std::vector<std::string>& shadow_method_names();
 
+/// The strands' Embree curve primitive (render.curve_shape): "round" tubes (the
+/// default), or "flat" ribbons that face each ray (pbrt-v4's hair curves): the
+/// same Bézier centre line and width as seen along the ray, intersected by a
+/// cheaper test; the silhouettes agree, the hit lies in the ribbon instead of on
+/// the tube's near side (docs/SHADING.md).
+enum class CurveShape { round, flat };
+const std::vector<std::string>& curve_shape_names();
+
 /// The texel renderer's discretization and march.
 struct TexelSettings {
   float tolerance = 0.1f;       ///< straightness relative to the cross-section (METHOD §5)
@@ -169,6 +177,7 @@ struct RenderSettings {
   /// Exact de Casteljau pieces per segment in the BVH (speed and memory only); 0: "auto",
   /// chosen from the segment count (render::auto_curve_splits).
   int curve_splits = 0;
+  CurveShape curve_shape = CurveShape::round;
   /// Strands with the chiang model: path-traced bounces through the hair after the
   /// direct lighting (importance-sampled, Russian roulette); 0 = direct only.
   int bounces = 0;

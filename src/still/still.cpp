@@ -244,7 +244,7 @@ void render_strands(const scene::Scene& sc, const scene::Model& model, accel::De
   accel::CurveSet curves =
       render::make_curve_set(model.strands, sc.material.hair.opacity, sc.render.curve_splits);
   check_cancel(cancel);
-  accel::RenderScene scene(device, &model.head, &curves, {});
+  accel::RenderScene scene(device, &model.head, &curves, render::render_scene_options(sc.render));
   check_cancel(cancel);
   std::unique_ptr<TexelStack> stack;
   if (texel_shadows)
@@ -278,6 +278,8 @@ void render_strands(const scene::Scene& sc, const scene::Model& model, accel::De
       {"curve segments", format("%zu (%zu in the BVH: %d pieces each%s)", model.strands.segments(),
                                 curves.segment_first.size(), curves.splits,
                                 sc.render.curve_splits > 0 ? "" : ", render.curve_splits auto")});
+  r.stats.push_back(
+      {"curve shape", scene.flat_curves() ? "flat (ribbons facing the ray)" : "round (tubes)"});
   r.stats.push_back(
       {"BVH build", format("%.3f s%s", scene.build_seconds(),
                            scene.compact() ? " (compact: a million pieces or more)" : "")});

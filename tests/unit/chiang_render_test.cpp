@@ -41,6 +41,8 @@ TEST(ChiangRender, SingleFibreMatchesTheModelIntegratedAcrossIt) {
   // A fibre along x seen nearly orthographically along -z: a column of pixels
   // summed is the radiance integrated across the fibre's width (the tent filter
   // keeps integrals), r / pixel times the integral of E S(h) over h in [-1, 1].
+  // Round tubes and flat ribbons alike: a ribbon's h comes from its hit's offset
+  // across the centre line, a tube's from its normal; both must cover [-1, 1] evenly.
   scene::Scene sc = scene::default_scene();
   sc.camera.position = Vec3(0, 0, 100);
   sc.camera.look_at = Vec3(0);
@@ -66,9 +68,6 @@ TEST(ChiangRender, SingleFibreMatchesTheModelIntegratedAcrossIt) {
   strands.uv = {Vec2(0)};
   accel::CurveSet cs = render::make_curve_set(strands, 0.5f, 1);
   accel::Device device(1);
-  accel::RenderScene rs(device, nullptr, &cs, {});
-  Image img = render::render({&sc, nullptr, &cs, &rs}, nullptr, false);
-
   const render::Chiang m = render::chiang_material(sc.material.chiang);
   const Vec3 T(1, 0, 0), wo(0, 0, 1);
   Vec3 integral(0);
@@ -81,13 +80,20 @@ TEST(ChiangRender, SingleFibreMatchesTheModelIntegratedAcrossIt) {
         render::chiang_f(m, fr.h, fr.to_local(wo), fr.to_local(light.direction)) * (2.0f / n);
   }
   const float pixel = 2 * 100 * std::tan(radians(sc.camera.fov_y) / 2) / sc.render.height;
-  for (int x : {8, 16, 24}) {
-    Vec3 column(0);
-    for (int y = 0; y < img.height; ++y)
-      column += Vec3(img.pixel(x, y)[0], img.pixel(x, y)[1], img.pixel(x, y)[2]);
-    for (int c = 0; c < 3; ++c) {
-      const double expected = light.intensity * light.color[c] * integral[c] * r / pixel;
-      EXPECT_NEAR(column[c], expected, 0.01 * expected) << "column " << x << " channel " << c;
+  for (bool flat : {false, true}) {
+    SCOPED_TRACE(flat ? "flat ribbons" : "round tubes");
+    accel::RenderScene::Options opt;
+    opt.flat_curves = flat;
+    accel::RenderScene rs(device, nullptr, &cs, opt);
+    Image img = render::render({&sc, nullptr, &cs, &rs}, nullptr, false);
+    for (int x : {8, 16, 24}) {
+      Vec3 column(0);
+      for (int y = 0; y < img.height; ++y)
+        column += Vec3(img.pixel(x, y)[0], img.pixel(x, y)[1], img.pixel(x, y)[2]);
+      for (int c = 0; c < 3; ++c) {
+        const double expected = light.intensity * light.color[c] * integral[c] * r / pixel;
+        EXPECT_NEAR(column[c], expected, 0.01 * expected) << "column " << x << " channel " << c;
+      }
     }
   }
 }

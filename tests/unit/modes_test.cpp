@@ -71,6 +71,28 @@ double worst_tile(const Image& a, const Image& b, const std::string& name, int T
 // the density) fails (RMSE 0.024 and the mean colour); a hair colour 0.03 brighter
 // does not (the renderers differ by about that much in places), so this test guards
 // the coarse look, and the golden images guard the colour.
+TEST(Modes, CurveShapeFromTheSceneFileReachesTheStrandRenderer) {
+  // render.curve_shape: "round" unless the scene says "flat"; the stats say which ran.
+  auto shape_stat = [](const scene::Scene& sc) {
+    accel::Device device;
+    scene::Model m = scene::build_model(sc, device);
+    for (const auto& [k, v] : still::render(sc, m, device, false).stats)
+      if (k == "curve shape") return v;
+    return std::string("(none)");
+  };
+  scene::Scene round = scene::parse_scene(R"({ "render": { "width": 16, "height": 16, "spp": 1 },
+                                               "hair": { "count": 2000 } })",
+                                          "round.json");
+  scene::Scene flat = scene::parse_scene(
+      R"({ "render": { "width": 16, "height": 16, "spp": 1, "curve_shape": "flat" },
+           "hair": { "count": 2000 } })",
+      "flat.json");
+  EXPECT_EQ(round.render.curve_shape, scene::CurveShape::round);
+  EXPECT_EQ(flat.render.curve_shape, scene::CurveShape::flat);
+  EXPECT_EQ(shape_stat(round).rfind("round", 0), 0u) << shape_stat(round);
+  EXPECT_EQ(shape_stat(flat).rfind("flat", 0), 0u) << shape_stat(flat);
+}
+
 TEST(Modes, TexelsMatchStrandsAfterBlur) {
   scene::Scene sc = small_default(160, 4);
   Image strands = render_mode(sc, scene::RenderMode::strands);

@@ -73,30 +73,36 @@ TEST(Render, SingleFibreUnderOneLightMatchesTheClosedForm) {
   hair::Strands strands = straight_fibres({{-2.0f * T, 2.0f * T}}, 0.02f);
   accel::CurveSet cs = render::make_curve_set(strands, 0.5f, 1);
   accel::Device device(1);
-  accel::RenderScene rs(device, nullptr, &cs, {});
-  Image img = render::render({&sc, nullptr, &cs, &rs}, nullptr, false);
-
   // Kajiya & Kay 1989, written out independently of the renderer.
   const Vec3 L = light.direction, E(0, 0, -1);
   const double tl = glm::dot(T, L), te = glm::dot(T, E);
   const double sl = std::sqrt(1 - tl * tl), se = std::sqrt(1 - te * te);
   const double spec = std::pow(std::max(0.0, tl * te + sl * se), 12.0);
-  const float* p = img.pixel(16, 16);
-  ASSERT_EQ(p[5], 1.0f) << "the centre pixel must be covered by the fibre";
-  for (int c = 0; c < 3; ++c) {
-    double expected =
-        light.intensity * light.color[c] *
-        (0.7 * sl * sc.material.hair.color[c] + 0.4 * spec * sc.material.hair.specular_color[c]);
-    EXPECT_NEAR(p[c], expected, 1e-4 * expected + 1e-6) << "channel " << c;
+  for (bool flat : {false, true}) {  // the model reads the tangent alone: both shapes agree
+    SCOPED_TRACE(flat ? "flat ribbons" : "round tubes");
+    accel::RenderScene::Options opt;
+    opt.flat_curves = flat;
+    accel::RenderScene rs(device, nullptr, &cs, opt);
+    Image img = render::render({&sc, nullptr, &cs, &rs}, nullptr, false);
+    const float* p = img.pixel(16, 16);
+    ASSERT_EQ(p[5], 1.0f) << "the centre pixel must be covered by the fibre";
+    for (int c = 0; c < 3; ++c) {
+      double expected =
+          light.intensity * light.color[c] *
+          (0.7 * sl * sc.material.hair.color[c] + 0.4 * spec * sc.material.hair.specular_color[c]);
+      EXPECT_NEAR(p[c], expected, 1e-4 * expected + 1e-6) << "channel " << c;
+    }
+    // Background pixels stay background.
+    EXPECT_EQ(img.pixel(0, 0)[3], 0.0f);
   }
-  // Background pixels stay background.
-  EXPECT_EQ(img.pixel(0, 0)[3], 0.0f);
 }
 
-class Transmittance : public ::testing::TestWithParam<int> {};
+/// (curve splits, flat ribbons): a shadow ray counts each fibre it crosses once,
+/// whichever primitive draws the fibres.
+class Transmittance : public ::testing::TestWithParam<std::tuple<int, bool>> {};
 
 TEST_P(Transmittance, NCrossingFibresTransmitOneMinusAToTheN) {
-  const int splits = GetParam();
+  const auto [splits, flat] = GetParam();
   const float a = 0.3f;
   for (int n = 0; n <= 12; ++n) {
     std::vector<std::pair<Vec3, Vec3>> ends;
@@ -109,9 +115,11 @@ TEST_P(Transmittance, NCrossingFibresTransmitOneMinusAToTheN) {
     accel::Device device(1);
     accel::RenderScene::Options opt;
     opt.min_transmittance = 1e-6f;
+    opt.flat_curves = flat;
     accel::RenderScene rs(device, nullptr, &cs, opt);
     float t = rs.transmittance(Vec3(0, 0, 0), Vec3(0, 0, -1), 0.0f, INFINITY, UINT32_MAX);
-    EXPECT_NEAR(t, std::pow(1 - a, n), 1e-6) << n << " fibres, " << splits << " splits";
+    EXPECT_NEAR(t, std::pow(1 - a, n), 1e-6)
+        << n << " fibres, " << splits << " splits" << (flat ? ", flat" : ", round");
     if (n > 0) {
       // A ray that starts on fibre 0 does not count it.
       float t1 = rs.transmittance(Vec3(0, 0, 0), Vec3(0, 0, -1), 0.0f, INFINITY, 0);
@@ -120,7 +128,8 @@ TEST_P(Transmittance, NCrossingFibresTransmitOneMinusAToTheN) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Splits, Transmittance, ::testing::Values(1, 2, 3));
+INSTANTIATE_TEST_SUITE_P(Splits, Transmittance,
+                         ::testing::Combine(::testing::Values(1, 2, 3), ::testing::Bool()));
 
 TEST(Transmittance, HeadBlocksAndDenseHairCutsOff) {
   TriMesh wall;
@@ -275,6 +284,49 @@ TEST(Render, CompactCurveBvhDrawsTheSameImage) {
   EXPECT_GT(coverage, 0.05 * ia.width * ia.height);  // the hair is there
   EXPECT_LE(apart, ia.width * ia.height / 200);
   EXPECT_LT(std::sqrt(sq / (3.0 * ia.width * ia.height)), 1e-3);
+}
+
+TEST(Render, FlatRibbonsDrawTheRoundTubesPicture) {
+  // render.curve_shape "flat": ray-facing ribbons of the tubes' width have the tubes'
+  // silhouettes, and a shadow ray crosses the same fibres; hits lie in the ribbon, not
+  // on the tube's near side, so single samples differ (a shadow ray starts a radius
+  // further back; a fibre grazed at its edge is in or out). On the default style at
+  // 96 x 96, 16 spp, measured: coverage 0.9987 and mean RGB 0.99997 of the tubes', the
+  // worst 16 x 16 tile's mean RGB 0.003 apart (tile means are 0.05-0.5). Asserted: the
+  // coverage and mean RGB within 0.5%, every tile within 0.01; ribbons of half the
+  // width (coverage about 0.5) or with a wrong width would fail.
+  scene::Scene sc = scene::default_scene();
+  sc.render.width = sc.render.height = 96;
+  sc.render.spp = 16;
+  accel::Device device;
+  scene::Model m = scene::build_model(sc, device);
+  accel::CurveSet cs =
+      render::make_curve_set(m.strands, sc.material.hair.opacity, sc.render.curve_splits);
+  accel::RenderScene::Options flat;
+  flat.flat_curves = true;
+  accel::RenderScene a(device, &m.head, &cs, {}), b(device, &m.head, &cs, flat);
+  EXPECT_FALSE(a.flat_curves());
+  EXPECT_TRUE(b.flat_curves());
+  const Image ia = render::render({&sc, &m.head, &cs, &a}, nullptr, false),
+              ib = render::render({&sc, &m.head, &cs, &b}, nullptr, false);
+  double cov_a = 0, cov_b = 0, rgb_a = 0, rgb_b = 0, worst_tile = 0;
+  for (int ty = 0; ty < 96; ty += 16)
+    for (int tx = 0; tx < 96; tx += 16) {
+      double ta = 0, tb = 0;
+      for (int y = ty; y < ty + 16; ++y)
+        for (int x = tx; x < tx + 16; ++x) {
+          cov_a += ia.pixel(x, y)[5], cov_b += ib.pixel(x, y)[5];
+          for (int c = 0; c < 3; ++c) ta += ia.pixel(x, y)[c], tb += ib.pixel(x, y)[c];
+        }
+      rgb_a += ta, rgb_b += tb;
+      worst_tile = std::max(worst_tile, std::fabs(ta - tb) / (3 * 16 * 16));
+    }
+  std::printf("flat / round: coverage %.5f, mean RGB %.5f, worst 16 x 16 tile %.5f apart\n",
+              cov_b / cov_a, rgb_b / rgb_a, worst_tile);
+  EXPECT_GT(cov_a, 0.05 * 96 * 96);  // the hair is there
+  EXPECT_NEAR(cov_b / cov_a, 1.0, 0.005);
+  EXPECT_NEAR(rgb_b / rgb_a, 1.0, 0.005);
+  EXPECT_LT(worst_tile, 0.01);
 }
 
 TEST(Render, IdenticalPixelsOnAnyThreadCount) {

@@ -32,7 +32,7 @@ int main(int argc, char** argv) {
     model_s.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     accel::CurveSet curves =
         render::make_curve_set(m.strands, sc.material.hair.opacity, sc.render.curve_splits);
-    accel::RenderScene full(device, &m.head, &curves, {});
+    accel::RenderScene full(device, &m.head, &curves, render::render_scene_options(sc.render));
     build_s.push_back(full.build_seconds());
     render::RenderStats st;
     render::render({&sc, &m.head, &curves, &full}, &st, false);
@@ -40,7 +40,7 @@ int main(int argc, char** argv) {
     const double samples = double(size) * size * spp;
     render_rate.push_back(samples / st.seconds);
 
-    accel::RenderScene::Options bare_opt;
+    accel::RenderScene::Options bare_opt = render::render_scene_options(sc.render);
     bare_opt.transmittance_filter = false;
     accel::RenderScene bare(device, &m.head, &curves, bare_opt);
     bare_build_s.push_back(bare.build_seconds());
@@ -52,8 +52,10 @@ int main(int argc, char** argv) {
                  model_s.back(), st.seconds, secs);
     if (r == 0)
       std::printf(
-          "scene: default, %dx%d, %d spp, %zu hairs, %zu BVH curve segments, %zu shadowed lights\n",
-          size, size, spp, m.strands.size(), curves.segment_first.size(),
+          "scene: %s, %dx%d, %d spp, %zu hairs, %zu BVH curve segments (%s), %zu shadowed "
+          "lights\n",
+          argc > 4 ? argv[4] : "default", size, size, spp, m.strands.size(),
+          curves.segment_first.size(), full.flat_curves() ? "flat" : "round",
           size_t(std::count_if(sc.lights.begin(), sc.lights.end(),
                                [](auto& l) { return l.shadows; })));
   }

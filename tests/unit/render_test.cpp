@@ -245,6 +245,22 @@ TEST(Render, CurveSetPiecesFollowEachHairsChain) {
   }
 }
 
+/// The default style with `count` hairs, framed at size x size and spp, modeled and
+/// turned into curves.
+struct DefaultCurves {
+  scene::Scene sc = scene::default_scene();
+  accel::Device device;
+  scene::Model m;
+  accel::CurveSet cs;
+  DefaultCurves(int count, int size, int spp) {
+    sc.hair.count = count;
+    sc.render.width = sc.render.height = size;
+    sc.render.spp = spp;
+    m = scene::build_model(sc, device);
+    cs = render::make_curve_set(m.strands, sc.material.hair.opacity, sc.render.curve_splits);
+  }
+};
+
 TEST(Render, CompactCurveBvhDrawsTheSameImage) {
   // Past a million BVH pieces the curves get Embree's compact BVH (leaves index the
   // control points instead of copying them); here both are forced on a small scene.
@@ -252,14 +268,11 @@ TEST(Render, CompactCurveBvhDrawsTheSameImage) {
   // million-hair default at 1024 x 1024 the mean difference was 3e-8 and the largest
   // 0.023 (a few pixels). Asserted: at most 0.5% of the pixels apart by more than 1e-4
   // and RMSE under 1e-3.
-  scene::Scene sc = scene::default_scene();
-  sc.hair.count = 12000;
-  sc.render.width = sc.render.height = 64;
-  sc.render.spp = 4;
-  accel::Device device;
-  scene::Model m = scene::build_model(sc, device);
-  accel::CurveSet cs =
-      render::make_curve_set(m.strands, sc.material.hair.opacity, sc.render.curve_splits);
+  DefaultCurves d(12000, 64, 4);
+  const scene::Scene& sc = d.sc;
+  const scene::Model& m = d.m;
+  const accel::CurveSet& cs = d.cs;
+  accel::Device& device = d.device;
   accel::RenderScene::Options compact;
   compact.compact_pieces = 0;
   accel::RenderScene a(device, &m.head, &cs, {}), b(device, &m.head, &cs, compact);
@@ -294,14 +307,12 @@ TEST(Render, FlatRibbonsDrawTheRoundTubesPicture) {
   // 96 x 96, 16 spp, measured: coverage 0.9987 and mean RGB 0.99997 of the tubes', the
   // worst 16 x 16 tile's mean RGB 0.003 apart (tile means are 0.05-0.5). Asserted: the
   // coverage and mean RGB within 0.5%, every tile within 0.01; ribbons of half the
-  // width (coverage about 0.5) or with a wrong width would fail.
-  scene::Scene sc = scene::default_scene();
-  sc.render.width = sc.render.height = 96;
-  sc.render.spp = 16;
-  accel::Device device;
-  scene::Model m = scene::build_model(sc, device);
-  accel::CurveSet cs =
-      render::make_curve_set(m.strands, sc.material.hair.opacity, sc.render.curve_splits);
+  // width (coverage about 0.5) would fail.
+  DefaultCurves d(scene::default_scene().hair.count, 96, 16);
+  const scene::Scene& sc = d.sc;
+  const scene::Model& m = d.m;
+  const accel::CurveSet& cs = d.cs;
+  accel::Device& device = d.device;
   accel::RenderScene::Options flat;
   flat.flat_curves = true;
   accel::RenderScene a(device, &m.head, &cs, {}), b(device, &m.head, &cs, flat);

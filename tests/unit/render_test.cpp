@@ -301,13 +301,12 @@ TEST(Render, CompactCurveBvhDrawsTheSameImage) {
 
 TEST(Render, FlatRibbonsDrawTheRoundTubesPicture) {
   // render.curve_shape "flat": ray-facing ribbons of the tubes' width have the tubes'
-  // silhouettes, and a shadow ray crosses the same fibres; hits lie in the ribbon, not
-  // on the tube's near side, so single samples differ (a shadow ray starts a radius
-  // further back; a fibre grazed at its edge is in or out). On the default style at
-  // 96 x 96, 16 spp, measured: coverage 0.9987 and mean RGB 0.99997 of the tubes', the
-  // worst 16 x 16 tile's mean RGB 0.003 apart (tile means are 0.05-0.5). Asserted: the
-  // coverage and mean RGB within 0.5%, every tile within 0.01; ribbons of half the
-  // width (coverage about 0.5) would fail.
+  // silhouettes, and a shadow ray crosses the same fibres. Single samples still differ
+  // (a ribbon is drawn as linear pieces; a fibre seen end-on is a tube's disc but a
+  // ribbon's edge). On the default style at 96 x 96, 16 spp, measured: coverage 0.9994
+  // and mean RGB 1.0004 of the tubes', the worst 16 x 16 tile's mean RGB 0.0016 apart
+  // (tile means are 0.05-0.5). Asserted: the coverage and mean RGB within 0.5%, every
+  // tile within 0.01; ribbons of half the width (coverage about 0.5) would fail.
   DefaultCurves d(scene::default_scene().hair.count, 96, 16);
   const scene::Scene& sc = d.sc;
   const scene::Model& m = d.m;

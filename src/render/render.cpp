@@ -193,16 +193,11 @@ struct Shader {
                                                in.strands->volume_t(hair, c), x, ls.L, ls.tfar);
   }
 
-  Vec3 shade_hair(const accel::Hit& h, const Vec3& org, const Vec3& dir) {
+  Vec3 shade_hair(accel::Hit h, const Vec3& org, const Vec3& dir) {
     const accel::CurveSet& cs = *in.curves;
-    uint32_t first = cs.segment_first[h.prim];
-    CubicBezier seg{{Vec3(cs.control[first]), Vec3(cs.control[first + 1]),
-                     Vec3(cs.control[first + 2]), Vec3(cs.control[first + 3])}};
-    Vec3 T = seg.derivative(h.u);
-    float len = glm::length(T);
-    T = len > 0 ? T / len : glm::normalize(glm::cross(dir, Vec3(0, 1, 0)) + Vec3(1e-3f));
+    const Vec3 T = hit_tangent(h, dir);
     Vec3 x = org + h.t * dir;
-    if (in.accel->flat_curves()) x = on_tube(h, T, dir, x);
+    if (in.accel->flat_curves()) x = as_tube_hit(h, T, dir, x);
     uint32_t hair = cs.segment_hair[h.prim];
     if (chiang) return shade_chiang(h, T, x, dir, hair);
     scene::KajiyaKay m = sc.material.hair;
@@ -276,7 +271,7 @@ struct Shader {
   /// fibre's albedo), direct lighting, and render.bounces path-traced bounces.
   Vec3 shade_chiang(const accel::Hit& h, const Vec3& T, const Vec3& x, const Vec3& dir,
                     uint32_t hair) {
-    const FibreFrame fr = hit_frame(h, T, dir, x);
+    const FibreFrame fr = fibre_frame(T, -dir, h.ng);
     Vec3 albedo;
     const Chiang m = hair_chiang(hair, &albedo);
     const Vec3 ambient = sc.render.ambient * albedo;
@@ -312,28 +307,18 @@ struct Shader {
     return c;
   }
 
-  /// The chiang frame of a fibre hit at x seen along dir. A round tube's hit gives its
-  /// offset h across the fibre through its surface normal; a flat ribbon's lies across
-  /// the centre line in the plane of the frame's x and y, so h is its offset along y
-  /// over the radius (the same h: the tube's surface point over that offset).
-  /// A flat ribbon's hit at x moved onto the round tube it stands for: the tube's point
-  /// facing the ray at the same offset across the fibre, where a round curve's hit
-  /// would be. Shadow rays then start where a tube's do (from the ribbon, a radius
-  /// further back, they would pass some neighbours a tube's rays cross and cross others).
-  Vec3 on_tube(const accel::Hit& h, const Vec3& T, const Vec3& dir, const Vec3& x) const {
+  /// A flat ribbon's hit made the round tube's it stands for: the ribbon's hit at x
+  /// lies across the centre line; the tube's point facing the ray at the same offset
+  /// across the fibre is where a round curve's hit would be. Sets h's normal to the
+  /// tube's there (chiang's h follows from it as from a tube's) and returns the point,
+  /// so that shadow rays start where a tube's do (from the ribbon, a radius further
+  /// back, they would miss some neighbours a tube's rays cross and cross others).
+  Vec3 as_tube_hit(accel::Hit& h, const Vec3& T, const Vec3& dir, const Vec3& x) const {
     const Vec4 c = centre(h);
     const FibreFrame fr = fibre_frame(T, -dir, T);  // the frame alone (no normal: h unused)
     const float off = c.w > 0 ? std::clamp(glm::dot(x - Vec3(c), fr.y) / c.w, -1.0f, 1.0f) : 0.0f;
-    return Vec3(c) + c.w * (off * fr.y + std::sqrt(std::max(0.0f, 1 - off * off)) * fr.z);
-  }
-
-  FibreFrame hit_frame(const accel::Hit& h, const Vec3& T, const Vec3& dir, const Vec3& x) const {
-    FibreFrame fr = fibre_frame(T, -dir, h.ng);
-    if (in.accel->flat_curves()) {
-      const Vec4 c = centre(h);
-      fr.h = c.w > 0 ? std::clamp(glm::dot(x - Vec3(c), fr.y) / c.w, -1.0f, 1.0f) : 0.0f;
-    }
-    return fr;
+    h.ng = off * fr.y + std::sqrt(std::max(0.0f, 1 - off * off)) * fr.z;
+    return Vec3(c) + c.w * h.ng;
   }
 
   /// render.bounces bounces from a camera ray's fibre hit: each samples the chiang
@@ -377,8 +362,8 @@ struct Shader {
       h = *next, dir = wi;
       const uint32_t hair = in.curves->segment_hair[h.prim];
       const Vec3 T = hit_tangent(h, dir);
-      if (in.accel->flat_curves()) x = on_tube(h, T, dir, x);
-      fr = hit_frame(h, T, dir, x);
+      if (in.accel->flat_curves()) x = as_tube_hit(h, T, dir, x);
+      fr = fibre_frame(T, -dir, h.ng);
       Vec3 albedo;
       m = hair_chiang(hair, &albedo);
       L += beta * chiang_direct(m, fr, x, dir, hair, h, nullptr, false);

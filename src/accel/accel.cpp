@@ -512,14 +512,18 @@ float RenderScene::transmittance(const Vec3& o, const Vec3& d, float tnear, floa
   if (rh.ray.tfar < 0) return 0.0f;  // blocked by the head or by enough hair
   if (!sc.curves) return 1.0f;
   // Multiply in a fixed order (sorted hair ids): traversal order depends on the
-  // BVH, and the product must not.
-  std::vector<uint32_t> ids(sc.inline_hairs, sc.inline_hairs + std::min(sc.count, kInlineHairs));
-  ids.insert(ids.end(), sc.more.begin(), sc.more.end());
-  std::sort(ids.begin(), ids.end());
-  float t = 1.0f;
-  for (uint32_t h : ids)
-    if (h != skip_hair) t *= 1.0f - hair_->hair_opacity[h];
-  return t;
+  // BVH, and the product must not. Sorted in place (no allocation per shadow ray)
+  // unless the inline set overflowed.
+  auto product = [&](uint32_t* first, uint32_t* last) {
+    std::sort(first, last);
+    float t = 1.0f;
+    for (const uint32_t* h = first; h != last; ++h)
+      if (*h != skip_hair) t *= 1.0f - hair_->hair_opacity[*h];
+    return t;
+  };
+  if (sc.more.empty()) return product(sc.inline_hairs, sc.inline_hairs + sc.count);
+  sc.more.insert(sc.more.end(), sc.inline_hairs, sc.inline_hairs + kInlineHairs);
+  return product(sc.more.data(), sc.more.data() + sc.more.size());
 }
 
 bool RenderScene::occluded(const Vec3& o, const Vec3& d, float tnear, float tfar) const {

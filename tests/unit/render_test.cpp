@@ -131,6 +131,23 @@ TEST_P(Transmittance, NCrossingFibresTransmitOneMinusAToTheN) {
 INSTANTIATE_TEST_SUITE_P(Splits, Transmittance,
                          ::testing::Combine(::testing::Values(1, 2, 3), ::testing::Bool()));
 
+TEST(Transmittance, MoreFibresThanTheInlineSetHolds) {
+  // The filter keeps 48 hair ids inline and spills the rest; 60 faint fibres cross
+  // both, each counted once, the ray's own hair left out.
+  const float a = 0.05f;
+  std::vector<std::pair<Vec3, Vec3>> ends;
+  for (int i = 0; i < 60; ++i)
+    ends.push_back({Vec3(-1, 0, -0.5f - 0.02f * i), Vec3(1, 0, -0.5f - 0.02f * i)});
+  hair::Strands s = straight_fibres(ends, 0.005f);
+  accel::CurveSet cs = render::make_curve_set(s, a, 1);
+  accel::Device device(1);
+  accel::RenderScene rs(device, nullptr, &cs, {});
+  EXPECT_NEAR(rs.transmittance(Vec3(0), Vec3(0, 0, -1), 0.0f, INFINITY, UINT32_MAX),
+              std::pow(1 - a, 60), 1e-5);
+  EXPECT_NEAR(rs.transmittance(Vec3(0), Vec3(0, 0, -1), 0.0f, INFINITY, 0), std::pow(1 - a, 59),
+              1e-5);
+}
+
 TEST(Transmittance, HeadBlocksAndDenseHairCutsOff) {
   TriMesh wall;
   wall.positions = {Vec3(-1, -1, -3), Vec3(1, -1, -3), Vec3(0, 1, -3)};

@@ -100,8 +100,16 @@ struct CurveSet {
   std::vector<uint32_t> segment_hair;   ///< per segment: the hair it belongs to
   std::vector<float> hair_opacity;      ///< per hair, in [0,1]: fraction of light a crossing blocks
   std::vector<Vec3> hair_color;  ///< per hair albedo for the integrators (negative: the material's)
-  int splits = 1;  ///< BVH pieces per Bezier segment (pieces of a hair follow one another)
+  /// Per piece: where it lies in its hair, segment << 8 | its index in the segment << 4 |
+  /// the segment's pieces - 1 (a hair's pieces follow one another, 1 to 16 a segment).
+  std::vector<uint32_t> piece_where;
+  int splits = 1;  ///< BVH pieces per curved Bezier segment (a straight one may have 1)
   size_t hairs() const { return hair_opacity.size(); }
+  /// The position along its hair, in segments ([0, n]), of parameter u on piece `piece`.
+  float along(uint32_t piece, float u) const {
+    const uint32_t w = piece_where[piece];
+    return float(w >> 8) + (float((w >> 4) & 15u) + u) / float((w & 15u) + 1);
+  }
 };
 
 /// The render scene: the head (geom 0) and the hair as Bézier curves (geom 1), round

@@ -89,43 +89,79 @@ int auto_curve_splits(size_t segments) {
   return segments < 1000000 ? 4 : 3;
 }
 
-accel::CurveSet make_curve_set(const hair::Strands& strands, float opacity, int splits) {
+namespace {
+
+/// Distance from p to the line through a and b.
+float line_distance(const Vec3& p, const Vec3& a, const Vec3& b) {
+  const Vec3 d = b - a;
+  const float len = glm::length(d);
+  return len > 0 ? glm::length(glm::cross(p - a, d / len)) : glm::length(p - a);
+}
+
+}  // namespace
+
+int auto_segment_splits(const Vec3* p, float radius, int splits) {
+  // A cubic strays from its chord by at most 3/4 of its control points' distance from it.
+  const float bend =
+      0.75f * std::max(line_distance(p[1], p[0], p[3]), line_distance(p[2], p[0], p[3]));
+  return bend <= 0.25f * radius ? 1 : splits;
+}
+
+accel::CurveSet make_curve_set(const hair::Strands& strands, float opacity, int asked, bool flat) {
   accel::CurveSet cs;
-  splits = splits > 0 ? splits : auto_curve_splits(strands.segments());
+  const int splits = asked > 0 ? asked : auto_curve_splits(strands.segments());
   cs.splits = splits;
   const size_t hairs = strands.size();
   cs.hair_opacity.assign(hairs, opacity);
   cs.hair_color = strands.color;
   cs.hair_color.resize(hairs, Vec3(-1));
-  // Hair h's segments start at (offset[h] - h) / 3 (each chain has 3 n + 1 points), so
-  // its pieces start at `splits` times that and its control points at 3 times that plus
-  // h (its own first point before each piece's three): every hair writes its own slots,
-  // in parallel, and the arrays are the same on any thread count.
-  const auto first_piece = [&](size_t h) { return size_t(splits) * ((strands.offset[h] - h) / 3); };
-  const size_t pieces = hairs ? first_piece(hairs) : 0;
+  // Each segment's pieces: `splits`, or with "auto" for flat ribbons one where the
+  // segment is straight.
+  // A first pass counts each hair's pieces, a prefix sum places them; hair h's control
+  // points start at h plus 3 times its first piece (its own first point before each
+  // piece's three). Every hair writes its own slots, in parallel, and the arrays are
+  // the same on any thread count.
+  const bool adaptive = asked <= 0 && flat;
+  auto pieces_of = [&](size_t h, int s) {
+    const size_t i = strands.offset[h] + 3 * size_t(s);
+    return adaptive ? auto_segment_splits(&strands.points[i], strands.radius[i], splits) : splits;
+  };
+  std::vector<size_t> first(hairs + 1, 0);
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, hairs, 1024), [&](const auto& range) {
+    for (size_t h = range.begin(); h != range.end(); ++h) {
+      const int n = int((strands.offset[h + 1] - strands.offset[h] - 1) / 3);
+      size_t count = 0;
+      for (int s = 0; s < n; ++s) count += size_t(pieces_of(h, s));
+      first[h + 1] = count;
+    }
+  });
+  for (size_t h = 0; h < hairs; ++h) first[h + 1] += first[h];
+  const size_t pieces = first[hairs];
   cs.control.resize(hairs + 3 * pieces);
   cs.segment_first.resize(pieces);
   cs.segment_hair.resize(pieces);
+  cs.piece_where.resize(pieces);
   tbb::parallel_for(tbb::blocked_range<size_t>(0, hairs, 1024), [&](const auto& range) {
     for (size_t h = range.begin(); h != range.end(); ++h) {
       const Vec3* p = &strands.points[strands.offset[h]];
       const int n = int((strands.offset[h + 1] - strands.offset[h] - 1) / 3);
       const float r0 = strands.radius[strands.offset[h]],
                   r1 = strands.radius[strands.offset[h + 1] - 1];
-      const float count = float(n * splits);
       auto radius_at = [&](float t) { return r0 + (r1 - r0) * t; };  // hair radii are linear in t
-      const size_t piece0 = first_piece(h), base = h + 3 * piece0;
+      const size_t piece0 = first[h], base = h + 3 * piece0;
       cs.control[base] = Vec4(p[0], r0);
+      size_t index = 0;
       for (int s = 0; s < n; ++s) {
         const CubicBezier seg{{p[3 * s], p[3 * s + 1], p[3 * s + 2], p[3 * s + 3]}};
-        for (int k = 0; k < splits; ++k) {
-          const CubicBezier piece = seg.sub(float(k) / splits, float(k + 1) / splits);
-          const size_t index = size_t(s * splits + k);
+        const int k_n = pieces_of(h, s);
+        for (int k = 0; k < k_n; ++k, ++index) {
+          const CubicBezier piece = seg.sub(float(k) / k_n, float(k + 1) / k_n);
           for (int j = 1; j <= 3; ++j)
             cs.control[base + 3 * index + size_t(j)] =
-                Vec4(piece.p[j], radius_at((float(index) + j / 3.0f) / count));
+                Vec4(piece.p[j], radius_at((float(s * k_n + k) + j / 3.0f) / float(n * k_n)));
           cs.segment_first[piece0 + index] = uint32_t(base + 3 * index);
           cs.segment_hair[piece0 + index] = uint32_t(h);
+          cs.piece_where[piece0 + index] = uint32_t(s) << 8 | uint32_t(k) << 4 | uint32_t(k_n - 1);
         }
       }
     }
@@ -172,22 +208,12 @@ struct Shader {
     return in.accel->transmittance(org, ls.L, 0.0f, ls.tfar, skip_hair);
   }
 
-  /// The hit's position along hair h, in segments ([0, n]): the BVH pieces of hair h
-  /// follow one another, the curve set's splits to a segment.
-  float hair_c(const accel::Hit& h, uint32_t hair) const {
-    const hair::Strands& st = *in.strands;
-    const int splits = std::max(1, in.curves->splits);
-    const uint32_t first = uint32_t(splits) * ((st.offset[hair] - hair) / 3);
-    const uint32_t piece = h.prim - first;
-    return (float(piece) + h.u) / float(splits);
-  }
-
   float hair_visibility(const scene::Light& l, const Vec3& x, const LightSample& ls, uint32_t hair,
                         const accel::Hit& h) {
     if (!in.texel_shadows || !sc.render.shadows || !l.shadows) return visibility(l, x, ls, hair);
     const size_t li = size_t(&l - sc.lights.data());
     ++shadow_rays;  // a lookup, and the head's shadow traced where its edge is near
-    const float c = hair_c(h, hair);
+    const float c = in.curves->along(h.prim, h.u);
     return in.texel_shadows->strand_visibility(li, in.strands->volume[hair],
                                                in.strands->uv_at(hair, c),
                                                in.strands->volume_t(hair, c), x, ls.L, ls.tfar);

@@ -30,14 +30,25 @@ struct PinholeCamera {
 Vec3 kajiya_kay(const scene::KajiyaKay& m, const Vec3& T, const Vec3& L, const Vec3& E);
 
 /// render.curve_splits "auto": 4 pieces a segment below a million segments, 3 from there
-/// on. Splitting tightens the curves' boxes (faster rays) but the BVH build and its
-/// memory grow with the pieces; past a million segments (500,000 hairs of the default
-/// style) 3 pieces render 20% slower and build 30% faster, 11% less time in all and a
-/// fifth less memory (docs/PERFORMANCE.md).
+/// on (for flat ribbons a straight one gets 1: auto_segment_splits). Splitting tightens the
+/// curves' boxes (faster rays) but the BVH build and its memory grow with the pieces;
+/// past a million segments (500,000 hairs of the default style) 3 pieces render 20%
+/// slower and build 30% faster, 11% less time in all and a fifth less memory
+/// (docs/PERFORMANCE.md).
 int auto_curve_splits(size_t segments);
+/// The pieces "auto" cuts a segment (control points p[0..3], radius at p[0]) into for
+/// flat ribbons: `splits`, or 1 where the segment is straight to within a quarter of its
+/// radius, as about 28% of the default style's are: splitting those would not tighten
+/// their boxes, and Embree's ribbon test is exact on a straight piece of any length.
+/// Not for round tubes: Embree's tube test blurs a long piece's edge (rays passing at
+/// 0.95 to 1.01 radii hit or miss: 96% and 7% of them at one piece a segment, 100% and
+/// 0% at four; docs/PERFORMANCE.md).
+int auto_segment_splits(const Vec3* p, float radius, int splits);
 /// Converts strands to Embree curves, each segment split exactly into `splits`
-/// de Casteljau pieces (same curve; smaller boxes trace faster); 0: auto_curve_splits.
-accel::CurveSet make_curve_set(const hair::Strands& strands, float opacity, int splits);
+/// de Casteljau pieces (same curve; smaller boxes trace faster); 0 ("auto"):
+/// auto_curve_splits(segments) pieces, or for `flat` ribbons auto_segment_splits of it.
+accel::CurveSet make_curve_set(const hair::Strands& strands, float opacity, int splits,
+                               bool flat = false);
 /// The render scene's options that the scene's settings choose (render.curve_shape).
 accel::RenderScene::Options render_scene_options(const scene::RenderSettings& settings);
 
@@ -57,7 +68,7 @@ struct RenderInput {
   const accel::RenderScene* accel;
   /// render.shadows "texels": hair shadows on strands come from this light cache,
   /// looked up at each hit's (volume, u, v, t) from `strands` (the strands the curves
-  /// were made from, with curve_splits pieces per segment); the head's shadow is traced.
+  /// were made from; CurveSet::along places a hit on its hair); the head's shadow is traced.
   const TexelIntegrator* texel_shadows = nullptr;
   const hair::Strands* strands = nullptr;
   /// For the group_id layer: per hair, its group's id (1 + the group's index in the

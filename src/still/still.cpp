@@ -242,7 +242,8 @@ void render_strands(const scene::Scene& sc, const scene::Model& model, accel::De
   if (texel_shadows) need_volumes(sc, model, "/render/shadows: \"texels\"");
   const int64_t embree_before = device.memory_bytes();
   accel::CurveSet curves =
-      render::make_curve_set(model.strands, sc.material.hair.opacity, sc.render.curve_splits);
+      render::make_curve_set(model.strands, sc.material.hair.opacity, sc.render.curve_splits,
+                             sc.render.curve_shape == scene::CurveShape::flat);
   check_cancel(cancel);
   accel::RenderScene scene(device, &model.head, &curves, render::render_scene_options(sc.render));
   check_cancel(cancel);
@@ -251,7 +252,7 @@ void render_strands(const scene::Scene& sc, const scene::Model& model, accel::De
     stack = std::make_unique<TexelStack>(sc, model, device, progress, false, cancel);
   r.geometry_bytes = size_t(std::max<int64_t>(0, device.memory_bytes() - embree_before)) +
                      curves.control.size() * sizeof(Vec4) +
-                     curves.segment_first.size() * 2 * sizeof(uint32_t) +
+                     curves.segment_first.size() * 3 * sizeof(uint32_t) +
                      curves.hairs() * (sizeof(float) + sizeof(Vec3)) + (stack ? stack->bytes() : 0);
   render::RenderStats rs;
   render::RenderInput in{&sc, &model.head, &curves, &scene, nullptr, nullptr, {}};
@@ -275,9 +276,13 @@ void render_strands(const scene::Scene& sc, const scene::Model& model, accel::De
   if (crypto) add_cryptomatte_metadata(model, r.image);
   ray_stats(r, rs);
   r.stats.push_back(
-      {"curve segments", format("%zu (%zu in the BVH: %d pieces each%s)", model.strands.segments(),
-                                curves.segment_first.size(), curves.splits,
-                                sc.render.curve_splits > 0 ? "" : ", render.curve_splits auto")});
+      {"curve segments",
+       sc.render.curve_splits > 0
+           ? format("%zu (%zu in the BVH: %d pieces each)", model.strands.segments(),
+                    curves.segment_first.size(), curves.splits)
+           : format("%zu (%zu in the BVH: %d pieces each%s; render.curve_splits auto)",
+                    model.strands.segments(), curves.segment_first.size(), curves.splits,
+                    scene.flat_curves() ? ", 1 if straight" : "")});
   r.stats.push_back(
       {"curve shape", scene.flat_curves() ? "flat (ribbons facing the ray)" : "round (tubes)"});
   r.stats.push_back(

@@ -209,18 +209,31 @@ TEST(Packets, SixteenCameraRaysHitWhatEachRayHitsAlone) {
 
 TEST(Render, AutoCurveSplitsFollowTheSegmentCount) {
   // render.curve_splits "auto" (the default): 4 pieces a segment below a million
-  // segments, 3 from there on; an explicit count is kept.
+  // segments, 3 from there on, and for flat ribbons 1 a straight one; an explicit count
+  // is kept for all.
   EXPECT_EQ(render::auto_curve_splits(81200), 4);
   EXPECT_EQ(render::auto_curve_splits(999999), 4);
   EXPECT_EQ(render::auto_curve_splits(1000000), 3);
   EXPECT_EQ(render::auto_curve_splits(2000000), 3);
   EXPECT_EQ(scene::default_scene().render.curve_splits, 0);
-  hair::Strands s =
-      straight_fibres({{Vec3(0), Vec3(1, 0, 0)}, {Vec3(0, 1, 0), Vec3(1, 1, 0)}}, 0.01f);
+  // Straight: its control points on the chord. Bent by a radius: its middle control
+  // points 4/3 of a radius off the chord (the curve strays 3/4 of that).
+  const float r = 0.01f;
+  const Vec3 straight[4] = {Vec3(0), Vec3(1, 0, 0), Vec3(2, 0, 0), Vec3(3, 0, 0)};
+  const Vec3 bent[4] = {Vec3(0), Vec3(1, 4 * r / 3, 0), Vec3(2, 4 * r / 3, 0), Vec3(3, 0, 0)};
+  const Vec3 barely[4] = {Vec3(0), Vec3(1, r / 6, 0), Vec3(2, 0, 0), Vec3(3, 0, 0)};
+  EXPECT_EQ(render::auto_segment_splits(straight, r, 4), 1);
+  EXPECT_EQ(render::auto_segment_splits(barely, r, 4), 1);  // strays r / 8
+  EXPECT_EQ(render::auto_segment_splits(bent, r, 4), 4);
+  EXPECT_EQ(render::auto_segment_splits(bent, r, 3), 3);
+  hair::Strands s = straight_fibres({{Vec3(0), Vec3(1, 0, 0)}, {Vec3(0, 1, 0), Vec3(1, 1, 0)}}, r);
+  s.points[1].y += 4 * r / 3, s.points[2].y += 4 * r / 3;  // the first hair bent
   const accel::CurveSet a = render::make_curve_set(s, 0.5f, 0),
-                        b = render::make_curve_set(s, 0.5f, 2);
+                        flat = render::make_curve_set(s, 0.5f, 0, true),
+                        b = render::make_curve_set(s, 0.5f, 2, true);
   EXPECT_EQ(a.splits, 4);
-  EXPECT_EQ(a.segment_first.size(), 8u);
+  EXPECT_EQ(a.segment_first.size(), 8u);     // round tubes: 4 pieces each
+  EXPECT_EQ(flat.segment_first.size(), 5u);  // flat ribbons: 4 pieces bent, 1 straight
   EXPECT_EQ(b.splits, 2);
   EXPECT_EQ(b.segment_first.size(), 4u);
 }
@@ -235,29 +248,45 @@ TEST(Render, CurveSetPiecesFollowEachHairsChain) {
   accel::Device device(1);
   scene::Model m = scene::build_model(sc, device);
   const hair::Strands& s = m.strands;
-  for (int splits : {1, 3}) {
-    const accel::CurveSet cs = render::make_curve_set(s, 0.5f, splits);
-    ASSERT_EQ(cs.segment_first.size(), s.segments() * size_t(splits));
+  // With "auto" (0) for flat ribbons the segments' piece counts differ (1 where
+  // straight), and CurveSet::along must place every piece's points on the chain.
+  for (int splits : {0, 1, 3}) {
+    SCOPED_TRACE(splits);
+    const accel::CurveSet cs = render::make_curve_set(s, 0.5f, splits, true);
+    if (splits > 0) {
+      ASSERT_EQ(cs.segment_first.size(), s.segments() * size_t(splits));
+    }
     ASSERT_EQ(cs.control.size(), s.size() + 3 * cs.segment_first.size());
-    size_t piece = 0;
+    ASSERT_EQ(cs.piece_where.size(), cs.segment_first.size());
+    size_t piece = 0, singles = 0;
     for (size_t h = 0; h < s.size(); ++h) {
       const BezierChain c = s.chain(h);
       const float r0 = s.radius[s.offset[h]], r1 = s.radius[s.offset[h + 1] - 1];
-      const int n = c.segments() * splits;
-      for (int i = 0; i < n; ++i, ++piece) {
-        ASSERT_EQ(cs.segment_hair[piece], h);
+      const float n = float(c.segments());
+      ASSERT_EQ(cs.along(uint32_t(piece), 0.0f), 0.0f);  // a hair's first piece starts it
+      for (bool first = true; piece < cs.segment_first.size() && cs.segment_hair[piece] == h;
+           ++piece, first = false) {
         const uint32_t f = cs.segment_first[piece];
-        if (i > 0) {
+        if (!first) {
           ASSERT_EQ(f, cs.segment_first[piece - 1] + 3);  // a hair's pieces chain
+          ASSERT_EQ(cs.along(uint32_t(piece), 0.0f), cs.along(uint32_t(piece - 1), 1.0f));
         }
+        singles += (cs.piece_where[piece] & 15u) == 0;
         for (float x : {0.0f, 0.3f, 1.0f}) {
           const CubicBezier b{{Vec3(cs.control[f]), Vec3(cs.control[f + 1]),
                                Vec3(cs.control[f + 2]), Vec3(cs.control[f + 3])}};
-          const float along = (float(i) + x) / float(n);  // chain parameter
-          EXPECT_LT(glm::length(b.eval(x) - c.eval(along)), 1e-5f) << h << " " << i;
+          const float along = cs.along(uint32_t(piece), x) / n;  // chain parameter
+          EXPECT_LT(glm::length(b.eval(x) - c.eval(along)), 1e-5f) << h << " " << piece;
         }
-        EXPECT_NEAR(cs.control[f + 3].w, r0 + (r1 - r0) * float(i + 1) / float(n), 1e-7f);
+        const float end = cs.along(uint32_t(piece), 1.0f) / n;
+        EXPECT_NEAR(cs.control[f + 3].w, r0 + (r1 - r0) * end, 1e-7f);
       }
+      ASSERT_NEAR(cs.along(uint32_t(piece - 1), 1.0f), n, 1e-5f);  // the last piece ends it
+    }
+    ASSERT_EQ(piece, cs.segment_first.size());
+    if (splits == 0) {  // both kinds: single pieces where straight, 4 elsewhere
+      EXPECT_GT(singles, 0u);
+      EXPECT_LT(singles, cs.segment_first.size() / 2);
     }
   }
 }

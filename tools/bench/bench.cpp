@@ -31,7 +31,8 @@ int main(int argc, char** argv) {
     scene::Model m = scene::build_model(sc, device);
     model_s.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     accel::CurveSet curves =
-        render::make_curve_set(m.strands, sc.material.hair.opacity, sc.render.curve_splits);
+        render::make_curve_set(m.strands, sc.material.hair.opacity, sc.render.curve_splits,
+                               sc.render.curve_shape == scene::CurveShape::flat);
     accel::RenderScene full(device, &m.head, &curves, render::render_scene_options(sc.render));
     build_s.push_back(full.build_seconds());
     render::RenderStats st;

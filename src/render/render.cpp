@@ -116,11 +116,10 @@ accel::CurveSet make_curve_set(const hair::Strands& strands, float opacity, int 
   cs.hair_color = strands.color;
   cs.hair_color.resize(hairs, Vec3(-1));
   // Each segment's pieces: `splits`, or with "auto" for flat ribbons one where the
-  // segment is straight.
-  // A first pass counts each hair's pieces, a prefix sum places them; hair h's control
-  // points start at h plus 3 times its first piece (its own first point before each
-  // piece's three). Every hair writes its own slots, in parallel, and the arrays are
-  // the same on any thread count.
+  // segment is straight. A first pass counts each hair's pieces, a prefix sum places
+  // them; hair h's control points start at h plus 3 times its first piece (its own
+  // first point before each piece's three). Every hair writes its own slots, in
+  // parallel, and the arrays are the same on any thread count.
   const bool adaptive = asked <= 0 && flat;
   auto pieces_of = [&](size_t h, int s) {
     const size_t i = strands.offset[h] + 3 * size_t(s);

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstring>
 #include <optional>
+#include <stdexcept>
 
 #include "core/progress.h"
 #include "core/rng.h"
@@ -110,6 +111,9 @@ int auto_segment_splits(const Vec3* p, float radius, int splits) {
 accel::CurveSet make_curve_set(const hair::Strands& strands, float opacity, int asked, bool flat) {
   accel::CurveSet cs;
   const int splits = asked > 0 ? asked : auto_curve_splits(strands.segments());
+  if (splits > 16)  // CurveSet::piece_where holds 4 bits of a segment's piece count
+    throw std::invalid_argument("make_curve_set: at most 16 pieces a segment (got " +
+                                std::to_string(splits) + ")");
   cs.splits = splits;
   const size_t hairs = strands.size();
   cs.hair_opacity.assign(hairs, opacity);
@@ -655,32 +659,34 @@ uint64_t trace_bare(const scene::Scene& sc, const accel::RenderScene& bare, doub
   Vec3 L = sc.lights.empty() ? Vec3(0, 1, 0) : sc.lights[0].direction;
   std::atomic<uint64_t> total{0};
   auto t0 = std::chrono::steady_clock::now();
-  for_each_tile(sc.render.region(), sc.render.threads, nullptr,
-                [&](int x0, int y0, int x1, int y1) {
-                  std::vector<Vec2> samples(N);
-                  std::vector<Vec3> dirs(N);
-                  std::vector<std::optional<accel::Hit>> hits(N);
-                  uint64_t rays = 0;
-                  for (int py = y0; py < y1; ++py)
-                    for (int px = x0; px < x1; ++px) {
-                      sampler.generate(sc.seed, px, py, W, samples.data());
-                      for (int k = 0; k < N; ++k)
-                        dirs[size_t(k)] = cam.direction(samples[k].x, samples[k].y);
-                      for (int k = 0; k < N; k += 16)  // as the renderer does
-                        bare.intersect_packet(cam.eye, &dirs[size_t(k)], std::min(16, N - k),
-                                              &hits[size_t(k)]);
-                      for (int k = 0; k < N; ++k) {
-                        const Vec3 dir = dirs[size_t(k)];
-                        ++rays;
-                        const std::optional<accel::Hit>& h = hits[size_t(k)];
-                        if (!h) continue;
-                        Vec3 x = cam.eye + h->t * dir;
-                        ++rays;
-                        bare.occluded(x + 1e-4f * glm::normalize(h->ng), L, 1e-4f, INFINITY);
-                      }
-                    }
-                  total += rays;
-                });
+  for_each_tile(
+      sc.render.region(), sc.render.threads, nullptr, [&](int x0, int y0, int x1, int y1) {
+        std::vector<Vec2> samples(N);
+        std::vector<Vec3> dirs(N);
+        std::vector<std::optional<accel::Hit>> hits(N);
+        uint64_t rays = 0;
+        for (int py = y0; py < y1; ++py)
+          for (int px = x0; px < x1; ++px) {
+            sampler.generate(sc.seed, px, py, W, samples.data());
+            for (int k = 0; k < N; ++k) dirs[size_t(k)] = cam.direction(samples[k].x, samples[k].y);
+            for (int k = 0; k < N; k += 16)  // as the renderer does
+              bare.intersect_packet(cam.eye, &dirs[size_t(k)], std::min(16, N - k),
+                                    &hits[size_t(k)]);
+            for (int k = 0; k < N; ++k) {
+              const Vec3 dir = dirs[size_t(k)];
+              ++rays;
+              const std::optional<accel::Hit>& h = hits[size_t(k)];
+              if (!h) continue;
+              Vec3 x = cam.eye + h->t * dir;
+              ++rays;
+              // Off the surface: a flat ribbon's Ng runs along the fibre, so back
+              // toward the eye there.
+              const Vec3 off = bare.flat_curves() && h->geom == 1 ? -dir : glm::normalize(h->ng);
+              bare.occluded(x + 1e-4f * off, L, 1e-4f, INFINITY);
+            }
+          }
+        total += rays;
+      });
   if (seconds)
     *seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return total;

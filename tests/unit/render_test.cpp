@@ -236,6 +236,8 @@ TEST(Render, AutoCurveSplitsFollowTheSegmentCount) {
   EXPECT_EQ(flat.segment_first.size(), 5u);  // flat ribbons: 4 pieces bent, 1 straight
   EXPECT_EQ(b.splits, 2);
   EXPECT_EQ(b.segment_first.size(), 4u);
+  EXPECT_NO_THROW(render::make_curve_set(s, 0.5f, 16));
+  EXPECT_THROW(render::make_curve_set(s, 0.5f, 17), std::invalid_argument);  // 4 bits a count
 }
 
 TEST(Render, CurveSetPiecesFollowEachHairsChain) {
@@ -349,7 +351,7 @@ TEST(Render, FlatRibbonsDrawTheRoundTubesPicture) {
   // render.curve_shape "flat": ray-facing ribbons of the tubes' width have the tubes'
   // silhouettes, and a shadow ray crosses the same fibres. Single samples still differ
   // (a ribbon is drawn as linear pieces; a fibre seen end-on is a tube's disc but a
-  // ribbon's edge). On the default style at 96 x 96, 16 spp, measured: coverage 0.9994
+  // ribbon's edge). On the default style at 96 x 96, 16 spp, measured: coverage 0.9993
   // and mean RGB 1.0004 of the tubes', the worst 16 x 16 tile's mean RGB 0.0016 apart
   // (tile means are 0.05-0.5). Asserted: the coverage and mean RGB within 0.5%, every
   // tile within 0.01; ribbons of half the width (coverage about 0.5) would fail.
@@ -358,13 +360,17 @@ TEST(Render, FlatRibbonsDrawTheRoundTubesPicture) {
   const scene::Model& m = d.m;
   const accel::CurveSet& cs = d.cs;
   accel::Device& device = d.device;
+  // The ribbons as "flat" and "auto" give them: a straight segment in one piece.
+  const accel::CurveSet cs_flat =
+      render::make_curve_set(m.strands, sc.material.hair.opacity, sc.render.curve_splits, true);
+  EXPECT_LT(cs_flat.segment_first.size(), cs.segment_first.size());
   accel::RenderScene::Options flat;
   flat.flat_curves = true;
-  accel::RenderScene a(device, &m.head, &cs, {}), b(device, &m.head, &cs, flat);
+  accel::RenderScene a(device, &m.head, &cs, {}), b(device, &m.head, &cs_flat, flat);
   EXPECT_FALSE(a.flat_curves());
   EXPECT_TRUE(b.flat_curves());
   const Image ia = render::render({&sc, &m.head, &cs, &a}, nullptr, false),
-              ib = render::render({&sc, &m.head, &cs, &b}, nullptr, false);
+              ib = render::render({&sc, &m.head, &cs_flat, &b}, nullptr, false);
   double cov_a = 0, cov_b = 0, rgb_a = 0, rgb_b = 0, worst_tile = 0;
   for (int ty = 0; ty < 96; ty += 16)
     for (int tx = 0; tx < 96; tx += 16) {

@@ -175,6 +175,17 @@ JSON
 "$tressel" diff "$g/short_hair_small/reference.exr" "$g/long_hair_small/reference.exr" >"$work/out"; rc=$?
 [ $rc -eq 4 ] && grep -q 'differ by more than 0.02 (the default limit: none may' "$work/out"; check "diff of different images fails by default" $?
 "$tressel" diff "$g/short_hair_small/reference.exr" "$g/long_hair_small/reference.exr" --fail-fraction 1 >/dev/null; check "--fail-fraction loosens the default" $?
+# diff --tiles: issue 12's criterion (blurred, tile by tile); with --tiles the default limit is no tile over 0.03.
+"$tressel" diff "$g/short_hair_small/reference.exr" "$g/short_hair_small/reference.exr" --blur 1.5 --tiles 8 >"$work/out"; rc=$?
+[ $rc -eq 0 ] && grep -q 'tiles 8 x 8 px  0 of [1-9][0-9]* with a mean |a - b| over 0.03; worst 0.0000' "$work/out"; check "diff --tiles of an image with itself: no tile over" $?
+"$tressel" diff "$g/short_hair_small/reference.exr" "$g/long_hair_small/reference.exr" --blur 1.5 --tiles 8 >"$work/out"; rc=$?
+[ $rc -eq 4 ] && grep -q 'tiles differ by more than 0.03 (the default limit with --tiles: none may' "$work/out"; check "diff --tiles of different images fails by default" $?
+"$tressel" diff "$g/short_hair_small/reference.exr" "$g/long_hair_small/reference.exr" --tiles 8 --fail-tiles 100000 >/dev/null; check "--fail-tiles loosens the default (and the pixel limit is not applied)" $?
+"$tressel" diff "$g/short_hair_small/reference.exr" "$g/long_hair_small/reference.exr" --tiles 8 --tile-threshold 1e6 >/dev/null; check "--tile-threshold loosens the default" $?
+"$tressel" diff "$g/short_hair_small/reference.exr" "$g/short_hair_small/reference.exr" --tiles 16384 2>"$work/err"; rc=$?
+[ $rc -eq 1 ] && grep -q 'diff --tiles 16384: larger than the images' "$work/err"; check "diff --tiles larger than the images is an error" $?
+"$tressel" diff "$g/short_hair_small/reference.exr" "$g/short_hair_small/reference.exr" --fail-tiles 1 2>"$work/err"; rc=$?
+[ $rc -ge 2 ] && [ $rc -ne 4 ] && grep -q -- '--fail-tiles requires --tiles' "$work/err"; check "diff --fail-tiles without --tiles is rejected" $?
 
 # Arguments: empty and NaN values, unknown commands.
 "$tressel" render --mode "" -o "$work/m.exr" 2>"$work/err"; rc=$?

@@ -640,11 +640,15 @@ struct DiffOptions {
   std::string a, b, out;
   float blur = 0, threshold = 0.02f;
   double fail_rmse = -1, fail_fraction = -1;
+  int tile = 0;                  ///< --tiles: tile size in pixels (0: no tile comparison)
+  double tile_threshold = 0.03;  ///< --tile-threshold: a tile's mean |a - b| counted as 'over'
+  int fail_tiles = -1;           ///< --fail-tiles: most tiles allowed over (-1: not given)
 };
 
 /// Compares two images (RGB) with OpenImageIO; exit 0 within the limits, 4 beyond them.
-/// Without --fail-rmse or --fail-fraction, the limit is that no pixel differs
-/// by more than --threshold (0.02 by default) in any channel.
+/// Without --fail-rmse, --fail-fraction or --fail-tiles, the limit is that no pixel differs
+/// by more than --threshold (0.02 by default) in any channel, or, with --tiles, that no
+/// tile's mean absolute RGB difference is over --tile-threshold (0.03 by default).
 int cmd_diff(const DiffOptions& o) {
   image::check_available();
   if (!o.out.empty()) {
@@ -657,15 +661,28 @@ int cmd_diff(const DiffOptions& o) {
   }
   Image a = image::read_image(o.a), b = image::read_image(o.b);
   int channels = std::min({3, a.nchannels(), b.nchannels()});
+  if (o.tile > a.width || o.tile > a.height)
+    throw InputError("diff --tiles " + std::to_string(o.tile) + ": larger than the images (" +
+                     std::to_string(a.width) + " x " + std::to_string(a.height) + ")");
   image::Comparison c = image::compare(a, b, channels, o.threshold, o.blur);
-  std::printf("compared %s and %s: %d x %d, %d channels%s\n", o.a.c_str(), o.b.c_str(), a.width,
-              a.height, channels,
-              o.blur > 0 ? (", blurred by " + std::to_string(o.blur) + " px").c_str() : "");
+  std::printf("compared %s and %s: %d x %d, %d channels", o.a.c_str(), o.b.c_str(), a.width,
+              a.height, channels);
+  if (o.blur > 0) std::printf(", blurred by %g px", o.blur);
+  std::printf("\n");
   std::printf(
       "  mean error      %.6g\n  max error       %.6g\n  RMSE            %.6g\n  PSNR            "
       "%.2f dB\n",
       c.mean_error, c.max_error, c.rmse, c.psnr);
   std::printf("  over %-10g %.4f%% of pixels\n", o.threshold, 100 * c.fraction_over);
+  image::TileComparison t;
+  if (o.tile > 0) {
+    t = image::compare_tiles(a, b, o.blur, o.tile, o.tile_threshold);
+    std::printf(
+        "  tiles %d x %d px  %d of %d with a mean |a - b| over %g; worst %.4f (a - b %+.4f) at "
+        "(%d, %d)\n",
+        o.tile, o.tile, t.over, t.tiles, o.tile_threshold, t.worst, t.worst_signed, t.worst_x,
+        t.worst_y);
+  }
   if (!o.out.empty()) {
     Image d(a.width, a.height, {"R", "G", "B"});
     for (int y = 0; y < a.height; ++y)
@@ -677,12 +694,20 @@ int cmd_diff(const DiffOptions& o) {
     image::write_exr(o.out, d);
     std::printf("wrote %s (absolute difference)\n", o.out.c_str());
   }
-  const bool limits_given = o.fail_rmse >= 0 || o.fail_fraction >= 0;
-  const double fail_fraction = limits_given ? o.fail_fraction : 0.0;
+  const bool limits_given = o.fail_rmse >= 0 || o.fail_fraction >= 0 || o.fail_tiles >= 0;
+  // The default limit: no pixel over --threshold, or with --tiles no tile over its threshold.
+  const double fail_fraction = limits_given || o.tile > 0 ? o.fail_fraction : 0.0;
+  const int fail_tiles = limits_given || o.tile == 0 ? o.fail_tiles : 0;
   bool fail = (o.fail_rmse >= 0 && c.rmse > o.fail_rmse) ||
-              (fail_fraction >= 0 && c.fraction_over > fail_fraction);
+              (fail_fraction >= 0 && c.fraction_over > fail_fraction) ||
+              (fail_tiles >= 0 && t.over > fail_tiles);
   if (fail && limits_given)
     std::printf("FAIL: beyond the given limits\n");
+  else if (fail && o.tile > 0)
+    std::printf(
+        "FAIL: %d of %d tiles differ by more than %g (the default limit with --tiles: none may; "
+        "loosen it with --tile-threshold or --fail-tiles)\n",
+        t.over, t.tiles, o.tile_threshold);
   else if (fail)
     std::printf(
         "FAIL: %.4f%% of pixels differ by more than %g (the default limit: none may; loosen "
@@ -852,6 +877,19 @@ int main(int argc, char** argv) {
                    "Exit 4 if more than this fraction of pixels is over the threshold, 0..1")
       ->check(kFinite)
       ->check(CLI::Range(0.0, 1.0));
+  diff->add_option("--tiles", dopt.tile,
+                   "Also compare tile by tile: the mean absolute RGB difference of each N x N "
+                   "tile (after --blur), 1..16384")
+      ->check(CLI::Range(1, 16384));
+  diff->add_option("--tile-threshold", dopt.tile_threshold,
+                   "A tile's mean difference counted as 'over', 0..1e6 (default 0.03)")
+      ->check(kFinite)
+      ->check(CLI::Range(0.0, 1e6))
+      ->needs("--tiles");
+  diff->add_option("--fail-tiles", dopt.fail_tiles,
+                   "Exit 4 if more than this many tiles are over the tile threshold")
+      ->check(CLI::Range(0, 1 << 30))
+      ->needs("--tiles");
   diff->add_option("-o,--output", dopt.out, "Write the absolute difference as EXR");
   std::string info_path;
   bool info_timing = false;

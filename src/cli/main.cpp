@@ -587,9 +587,10 @@ int cmd_info(const std::string& path, bool timing) {
   std::printf("hairs           %zu%s\n", model.strands.size(),
               sc.hair_file.path.empty() ? "" : " (from the hair file)");
   std::printf("curve segments  %zu\n", model.strands.segments());
-  std::printf("straight texels %zu (render.texel.tolerance %g, tip_tolerance %g)\n",
-              hair::straight_texels(model.styled, model.strands, scene::texel_params(sc)).size(),
-              sc.render.texel.tolerance, sc.render.texel.tip_tolerance);
+  std::printf(
+      "straight texels %zu (render.texel.tolerance %g, tip_tolerance %g, root_tolerance %g)\n",
+      hair::straight_texels(model.styled, model.strands, scene::texel_params(sc)).size(),
+      sc.render.texel.tolerance, sc.render.texel.tip_tolerance, sc.render.texel.root_tolerance);
   if (timing) {
     std::printf("modeling time   %.3f s\n", model.total_seconds());
     for (const style::PhaseTime& p : model.phases)

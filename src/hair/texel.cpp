@@ -126,7 +126,7 @@ std::vector<CurlyVolume> volumes_for(const style::Styled& styled, const Strands&
 std::vector<StraightTexel> straight_texels_of(const std::vector<CurlyVolume>& volumes,
                                               float tolerance,
                                               const std::vector<TipRange>& tips = {},
-                                              float tip_tolerance = 0);
+                                              float tip_tolerance = 0, float root_tolerance = 0);
 
 }  // namespace
 
@@ -182,7 +182,7 @@ std::vector<StraightTexel> straight_texels(const style::Styled& styled, const St
                                            const TexelParams& params) {
   const std::vector<CurlyVolume> volumes = volumes_for(styled, strands);
   return straight_texels_of(volumes, params.tolerance, tip_ranges(strands, volumes.size()),
-                            params.tip_tolerance);
+                            params.tip_tolerance, params.root_tolerance);
 }
 
 namespace {
@@ -245,7 +245,7 @@ void unfold(const CurlyVolume& vol, const StraightTexel& tx, int depth,
 
 std::vector<StraightTexel> straight_texels_of(const std::vector<CurlyVolume>& volumes,
                                               float tolerance, const std::vector<TipRange>& tips,
-                                              float tip_tolerance) {
+                                              float tip_tolerance, float root_tolerance) {
   std::vector<StraightTexel> out;
   for (size_t v = 0; v < volumes.size(); ++v) {
     const CurlyVolume& vol = volumes[v];
@@ -274,12 +274,13 @@ std::vector<StraightTexel> straight_texels_of(const std::vector<CurlyVolume>& vo
         }
       // A piece that holds hair ends is cut finer: there the fibres thin out and end,
       // and density on a chord that strays from their arc misplaces the fringe's edge
-      // and its shadow (docs/TEXELS.md, "Why the ends are cut finer"). So is the piece
-      // that leaves the scalp, where the hairs rise and bend most: its chord left the
-      // partings barer than the strands do.
-      // (Without a tip tolerance, as the paper's uniform cut, nothing is finer.)
-      const bool fine = tip_tolerance > 0 && (t0 == 0 || (t1 > tip.lo && t0 < tip.hi));
-      const float tol = fine ? tip_tolerance : tolerance;
+      // and its shadow (docs/TEXELS.md, "Why the ends are cut finer"). So, finer still,
+      // is the piece that leaves the scalp, where the hairs rise and bend most: its
+      // chord left the partings barer than the strands do.
+      // (Without these tolerances, as the paper's uniform cut, nothing is finer.)
+      float tol = tolerance;
+      if (tip_tolerance > 0 && t1 > tip.lo && t0 < tip.hi) tol = std::min(tol, tip_tolerance);
+      if (root_tolerance > 0 && t0 == 0) tol = std::min(tol, root_tolerance);
       if (dev <= tol * std::max(size, 1e-6f) || t1 - t0 < 1.0f / 4096) {
         pieces.push_back({t0, t1});
       } else {
@@ -630,8 +631,9 @@ TexelSet make_texel_set(const style::Styled& styled, const Strands& strands, con
                         const TexelParams& params) {
   TexelSet ts;
   ts.volumes = volumes_for(styled, strands);
-  ts.texels = straight_texels_of(ts.volumes, params.tolerance,
-                                 tip_ranges(strands, ts.volumes.size()), params.tip_tolerance);
+  ts.texels =
+      straight_texels_of(ts.volumes, params.tolerance, tip_ranges(strands, ts.volumes.size()),
+                         params.tip_tolerance, params.root_tolerance);
   if (!strands.curled.empty()) ts.inflation = texel_inflation(styled);
   ts.root_radius = hair.root_radius, ts.tip_radius = hair.tip_radius;
   ts.hairs = strands.size();

@@ -55,11 +55,11 @@ std::vector<CurlyVolume> texel_volumes(const style::Styled& styled);
 std::vector<StraightTexel> straight_texels(const style::Styled& styled, float tolerance = 0.1f);
 struct TexelParams;
 /// The texels the renderers draw (make_texel_set's): each volume cut as above at
-/// params.tolerance, and at params.tip_tolerance where its hairs end (the t range
+/// params.tolerance, at params.tip_tolerance where its hairs end (the t range
 /// from its shortest hair's end to its longest's), so that the thin tips lie where
-/// the strands' do, and over its piece leaving the scalp (t0 = 0), where the hairs
-/// rise and bend over the partings; the volumes are the strands' (widened where they
-/// curl).
+/// the strands' do, and at params.root_tolerance over its piece leaving the scalp (t0 =
+/// 0), where the hairs rise and bend over the partings (the finer of the two where a
+/// piece is both); the volumes are the strands' (widened where they curl).
 std::vector<StraightTexel> straight_texels(const style::Styled& styled, const Strands& strands,
                                            const TexelParams& params);
 /// The trilinear map of a straight texel: (u, v, s) -> world, with s = 0 at t0 and 1 at t1.
@@ -173,9 +173,10 @@ struct HairEnds {
 struct TexelParams {
   float tolerance = 0.1f;      ///< straightness, relative to the cross-section (METHOD §5)
   int density_resolution = 8;  ///< M of the density maps (rounded up to a power of two)
-  /// straightness where a volume's hairs end and of its piece leaving the scalp
-  /// (straight_texels)
+  /// straightness where a volume's hairs end (straight_texels)
   float tip_tolerance = 0.03f;
+  /// straightness of a volume's piece leaving the scalp (straight_texels)
+  float root_tolerance = 0.01f;
 };
 
 /// Every straight texel of a style with its density and lighting inputs.

@@ -137,6 +137,7 @@ hair::TexelParams texel_params(const Scene& scene) {
   hair::TexelParams p;
   p.tolerance = scene.render.texel.tolerance;
   p.tip_tolerance = scene.render.texel.tip_tolerance;
+  p.root_tolerance = scene.render.texel.root_tolerance;
   p.density_resolution = scene.render.texel.density_resolution;
   return p;
 }

@@ -217,8 +217,8 @@ const std::string& default_scene_json() {
     "curve_splits": "auto",
     "curve_shape": "round",
     "bounces": 0,
-    "texel": { "tolerance": 0.1, "tip_tolerance": 0.03, "density_resolution": 8, "steps": 4,
-               "light_samples": 3, "light_samples_along": 3 }
+    "texel": { "tolerance": 0.1, "tip_tolerance": 0.03, "root_tolerance": 0.01,
+               "density_resolution": 8, "steps": 4, "light_samples": 3, "light_samples_along": 3 }
     // "pixel_bounds": [x0, x1, y0, y1] renders only that region (a tile; docs/FARM.md)
   },
   // "layers": "all", or a list of "diffuse", "specular", "ambient", "background",
@@ -602,6 +602,7 @@ void read_render(ReadContext& ctx, const json* j, RenderSettings& s) {
   ObjectReader t(ctx, r.take("texel"), "/render/texel");
   t.number("tolerance", s.texel.tolerance, 0.0f, 10.0f, true);
   t.number("tip_tolerance", s.texel.tip_tolerance, 0.0f, 10.0f, true);
+  t.number("root_tolerance", s.texel.root_tolerance, 0.0f, 10.0f, true);
   t.integer("density_resolution", s.texel.density_resolution, 1, 256);
   t.number("steps", s.texel.steps, 0.0f, 1024.0f, true);
   t.integer("light_samples", s.texel.light_samples, 1, 8);

@@ -143,11 +143,12 @@ const std::vector<std::string>& curve_shape_names();
 
 /// The texel renderer's discretization and march.
 struct TexelSettings {
-  float tolerance = 0.1f;       ///< straightness relative to the cross-section (METHOD §5)
-  float tip_tolerance = 0.03f;  ///< the same where hairs end and leave the scalp (TEXELS.md)
-  int density_resolution = 8;   ///< per-volume (u,v) density map size (power of two)
-  float steps = 4.0f;           ///< march steps per texel width
-  int light_samples = 3;        ///< light cache points across the fibres, per texel axis u and v
+  float tolerance = 0.1f;        ///< straightness relative to the cross-section (METHOD §5)
+  float tip_tolerance = 0.03f;   ///< the same where hairs end (TEXELS.md)
+  float root_tolerance = 0.01f;  ///< the same where hairs leave the scalp (TEXELS.md)
+  int density_resolution = 8;    ///< per-volume (u,v) density map size (power of two)
+  float steps = 4.0f;            ///< march steps per texel width
+  int light_samples = 3;         ///< light cache points across the fibres, per texel axis u and v
   /// light cache points along the fibres (texel axis s); the ends are shared along a volume
   int light_samples_along = 3;
 };

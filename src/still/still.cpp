@@ -147,8 +147,10 @@ struct TexelStack {
     const scene::TexelSettings& t = sc.render.texel;
     const int m = texels.density.empty() ? 0 : texels.density[0].size;
     r.stats.push_back(
-        {"straight texels", format("%zu (tolerance %g, %g where hairs end), %d x %d density maps",
-                                   texels.size(), t.tolerance, t.tip_tolerance, m, m)});
+        {"straight texels",
+         format("%zu (tolerance %g, %g where hairs end, %g where they leave the scalp), %d x %d "
+                "density maps",
+                texels.size(), t.tolerance, t.tip_tolerance, t.root_tolerance, m, m)});
     const size_t filled = integrator.cache_filled(), n = texels.size();
     r.stats.push_back(
         {"light cache",

@@ -26,6 +26,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     sc.scalp.subdivisions = std::min(sc.scalp.subdivisions, 4);
     sc.render.texel.tolerance = std::max(sc.render.texel.tolerance, 0.05f);
     sc.render.texel.tip_tolerance = std::max(sc.render.texel.tip_tolerance, 0.01f);
+    sc.render.texel.root_tolerance = std::max(sc.render.texel.root_tolerance, 0.005f);
     scene::Model model = scene::build_model(sc, device);
     size_t texels =
         hair::straight_texels(model.styled, model.strands, scene::texel_params(sc)).size();

@@ -83,6 +83,7 @@ std::map<std::string, json> struct_defaults() {
       {"/render/bounces", s.render.bounces},
       {"/render/texel/tolerance", s.render.texel.tolerance},
       {"/render/texel/tip_tolerance", s.render.texel.tip_tolerance},
+      {"/render/texel/root_tolerance", s.render.texel.root_tolerance},
       {"/render/texel/density_resolution", s.render.texel.density_resolution},
       {"/render/texel/steps", s.render.texel.steps},
       {"/render/texel/light_samples", s.render.texel.light_samples},

@@ -364,7 +364,8 @@ void rays_at_twisted_texel(uint64_t seed, uint64_t stream, F&& f) {
 }
 
 // Where a volume's hairs end (from its shortest hair's end to its longest's) the
-// texels are straight within tip_tolerance, elsewhere within tolerance, measured as
+// texels are straight within tip_tolerance, the piece leaving the scalp within
+// root_tolerance (the finer where both hold), elsewhere within tolerance, measured as
 // the cut measures it (the edges' largest distance from their chords, over the
 // cross-section size); the cut refines the uniform one.
 TEST(Texel, HairEndsAndRootsAreCutFinerThanTheRest) {
@@ -373,8 +374,9 @@ TEST(Texel, HairEndsAndRootsAreCutFinerThanTheRest) {
   scene::Model m = scene::build_model(sc, device);
   const hair::TexelParams p = scene::texel_params(sc);
   ASSERT_LT(p.tip_tolerance, p.tolerance);
+  ASSERT_LT(p.root_tolerance, p.tip_tolerance);
   hair::TexelParams uniform = p;
-  uniform.tip_tolerance = p.tolerance;
+  uniform.tip_tolerance = uniform.root_tolerance = p.tolerance;
   const auto fine = hair::straight_texels(m.styled, m.strands, p);
   const auto coarse = hair::straight_texels(m.styled, m.strands, uniform);
   EXPECT_EQ(coarse.size(), hair::straight_texels(m.styled, p.tolerance).size());
@@ -412,18 +414,21 @@ TEST(Texel, HairEndsAndRootsAreCutFinerThanTheRest) {
       piece.corners[e] = m.styled.volumes[tx.volume].edge[e].eval(tx.t0),
       piece.corners[4 + e] = m.styled.volumes[tx.volume].edge[e].eval(tx.t1);
     // Where hairs end, and the piece that leaves the scalp.
-    const bool ends = tx.t0 == 0 || (tx.t1 > lo[tx.volume] && tx.t0 < hi[tx.volume]);
+    const bool ends = tx.t1 > lo[tx.volume] && tx.t0 < hi[tx.volume];
     at_ends += ends;
     roots += tx.t0 == 0;
+    const float tol = tx.t0 == 0 ? p.root_tolerance
+                      : ends     ? p.tip_tolerance
+                                 : p.tolerance;  // root finest
     bool inside = false;
     for (auto [a, b] : uniform_cut[tx.volume]) inside = inside || (a <= tx.t0 && tx.t1 <= b);
     EXPECT_TRUE(inside) << "volume " << tx.volume << " t " << tx.t0 << ".." << tx.t1;
     if (tx.t1 - tx.t0 < 1.0f / 2048) continue;  // the cut's floor on a piece's length
-    EXPECT_LE(straightness(piece), (ends ? p.tip_tolerance : p.tolerance) * 1.0001f)
+    EXPECT_LE(straightness(piece), tol * 1.0001f)
         << "volume " << tx.volume << " t " << tx.t0 << ".." << tx.t1;
   }
-  EXPECT_EQ(roots, m.styled.volumes.size());        // one root piece a volume
-  EXPECT_GT(at_ends, 2 * m.styled.volumes.size());  // and every volume's hair ends somewhere
+  EXPECT_EQ(roots, m.styled.volumes.size());    // one root piece a volume
+  EXPECT_GT(at_ends, m.styled.volumes.size());  // pieces holding hair ends, not roots
 }
 
 TEST(Texel, ClipFromPreparedFacesMatchesTheClipFromCorners) {

@@ -82,8 +82,10 @@ TEST(TexelShadows, StrandsLitByTexelsMatchFibreShadows) {
 
 // The same criterion for both texel modes on the default scene (the short style on the
 // scan) and the long style (procedural head). Measured (256 x 256, 16 spp): default,
-// texel-lit strands 0 tiles over 0.03 (worst 0.027), texels 8 (worst 0.040); long hair,
-// texel-lit strands 0 (worst 0.027), texels 12 (worst 0.042). Before the light cache's
+// texel-lit strands 0 tiles over 0.03 (worst 0.027), texels 7 (worst 0.040); long hair,
+// texel-lit strands 0 (worst 0.025), texels 8 (worst 0.038). Before the piece leaving the
+// scalp had its own, finer straightness (render.texel.root_tolerance 0.01 instead of the
+// tips' 0.03), texels were 8 (worst 0.040) and 12 (worst 0.042). Before the light cache's
 // points inside the head took the view from where their ray leaves it, the pieces
 // leaving the scalp were cut finer and the camera's coverage was scaled
 // (kCameraCoverage), texels were 8 (worst 0.047) and 11 (worst 0.059, the long style's

@@ -179,13 +179,19 @@ JSON
 "$tressel" diff "$g/short_hair_small/reference.exr" "$g/short_hair_small/reference.exr" --blur 1.5 --tiles 8 >"$work/out"; rc=$?
 [ $rc -eq 0 ] && grep -q 'tiles 8 x 8 px  0 of [1-9][0-9]* with a mean |a - b| over 0.03; worst 0.0000' "$work/out"; check "diff --tiles of an image with itself: no tile over" $?
 "$tressel" diff "$g/short_hair_small/reference.exr" "$g/long_hair_small/reference.exr" --blur 1.5 --tiles 8 >"$work/out"; rc=$?
-[ $rc -eq 4 ] && grep -q 'tiles differ by more than 0.03 (the default limit with --tiles: none may' "$work/out"; check "diff --tiles of different images fails by default" $?
+[ $rc -eq 4 ] && grep -q 'tiles differ by more than 0.03 (at most 0 may' "$work/out"; check "diff --tiles of different images fails by default" $?
+"$tressel" diff "$g/short_hair_small/reference.exr" "$g/long_hair_small/reference.exr" --tiles 8 --fail-rmse 1 >"$work/out"; rc=$?
+[ $rc -eq 4 ] && grep -q 'tiles differ by more than 0.03' "$work/out"; check "diff --tiles keeps its limit beside --fail-rmse" $?
 "$tressel" diff "$g/short_hair_small/reference.exr" "$g/long_hair_small/reference.exr" --tiles 8 --fail-tiles 100000 >/dev/null; check "--fail-tiles loosens the default (and the pixel limit is not applied)" $?
 "$tressel" diff "$g/short_hair_small/reference.exr" "$g/long_hair_small/reference.exr" --tiles 8 --tile-threshold 1e6 >/dev/null; check "--tile-threshold loosens the default" $?
 "$tressel" diff "$g/short_hair_small/reference.exr" "$g/short_hair_small/reference.exr" --tiles 16384 2>"$work/err"; rc=$?
 [ $rc -eq 1 ] && grep -q 'diff --tiles 16384: larger than the images' "$work/err"; check "diff --tiles larger than the images is an error" $?
 "$tressel" diff "$g/short_hair_small/reference.exr" "$g/short_hair_small/reference.exr" --fail-tiles 1 2>"$work/err"; rc=$?
 [ $rc -ge 2 ] && [ $rc -ne 4 ] && grep -q -- '--fail-tiles requires --tiles' "$work/err"; check "diff --fail-tiles without --tiles is rejected" $?
+"$tressel" diff "$g/short_hair_small/reference.exr" "$g/short_hair_small/reference.exr" --tiles 7 >"$work/out"; rc=$?
+[ $rc -eq 0 ] && grep -q 'tiles 7 x 7 px  0 of 529 ' "$work/out"; check "diff --tiles counts the clipped tiles at the edges (160 px in 7 px tiles: 23 x 23)" $?
+oiiotool --create 16x16 1 -o "$work/grey.exr" && "$tressel" diff "$work/grey.exr" "$work/grey.exr" --tiles 8 2>"$work/err"; rc=$?
+[ $rc -eq 1 ] && grep -q 'diff --tiles compares R, G and B: .*grey.exr has 1 channel(s)' "$work/err"; check "diff --tiles of one-channel images says why not" $?
 
 # Arguments: empty and NaN values, unknown commands.
 "$tressel" render --mode "" -o "$work/m.exr" 2>"$work/err"; rc=$?

@@ -647,9 +647,10 @@ struct DiffOptions {
 };
 
 /// Compares two images (RGB) with OpenImageIO; exit 0 within the limits, 4 beyond them.
-/// Without --fail-rmse, --fail-fraction or --fail-tiles, the limit is that no pixel differs
-/// by more than --threshold (0.02 by default) in any channel, or, with --tiles, that no
-/// tile's mean absolute RGB difference is over --tile-threshold (0.03 by default).
+/// With --tiles, at most --fail-tiles tiles (none by default) may have a mean absolute RGB
+/// difference over --tile-threshold (0.03 by default), beside any other limit given.
+/// Without --tiles, --fail-rmse or --fail-fraction, the limit is that no pixel differs by
+/// more than --threshold (0.02 by default) in any channel.
 int cmd_diff(const DiffOptions& o) {
   image::check_available();
   if (!o.out.empty()) {
@@ -665,6 +666,10 @@ int cmd_diff(const DiffOptions& o) {
   if (o.tile > a.width || o.tile > a.height)
     throw InputError("diff --tiles " + std::to_string(o.tile) + ": larger than the images (" +
                      std::to_string(a.width) + " x " + std::to_string(a.height) + ")");
+  if (o.tile > 0 && channels < 3)
+    throw InputError("diff --tiles compares R, G and B: " + (a.nchannels() < 3 ? o.a : o.b) +
+                     " has " + std::to_string(std::min(a.nchannels(), b.nchannels())) +
+                     " channel(s)");
   image::Comparison c = image::compare(a, b, channels, o.threshold, o.blur);
   std::printf("compared %s and %s: %d x %d, %d channels", o.a.c_str(), o.b.c_str(), a.width,
               a.height, channels);
@@ -695,25 +700,26 @@ int cmd_diff(const DiffOptions& o) {
     image::write_exr(o.out, d);
     std::printf("wrote %s (absolute difference)\n", o.out.c_str());
   }
-  const bool limits_given = o.fail_rmse >= 0 || o.fail_fraction >= 0 || o.fail_tiles >= 0;
-  // The default limit: no pixel over --threshold, or with --tiles no tile over its threshold.
-  const double fail_fraction = limits_given || o.tile > 0 ? o.fail_fraction : 0.0;
-  const int fail_tiles = limits_given || o.tile == 0 ? o.fail_tiles : 0;
-  bool fail = (o.fail_rmse >= 0 && c.rmse > o.fail_rmse) ||
-              (fail_fraction >= 0 && c.fraction_over > fail_fraction) ||
-              (fail_tiles >= 0 && t.over > fail_tiles);
-  if (fail && limits_given)
-    std::printf("FAIL: beyond the given limits\n");
-  else if (fail && o.tile > 0)
+  // With --tiles, its limit always applies: at most --fail-tiles tiles over (none by
+  // default). Without any limit given, no pixel may be over --threshold.
+  const bool pixel_default = o.fail_rmse < 0 && o.fail_fraction < 0 && o.tile == 0;
+  const double fail_fraction = pixel_default ? 0.0 : o.fail_fraction;
+  const int fail_tiles = std::max(o.fail_tiles, 0);
+  const bool tiles_fail = o.tile > 0 && t.over > fail_tiles;
+  const bool fail = (o.fail_rmse >= 0 && c.rmse > o.fail_rmse) ||
+                    (fail_fraction >= 0 && c.fraction_over > fail_fraction) || tiles_fail;
+  if (tiles_fail)
     std::printf(
-        "FAIL: %d of %d tiles differ by more than %g (the default limit with --tiles: none may; "
-        "loosen it with --tile-threshold or --fail-tiles)\n",
-        t.over, t.tiles, o.tile_threshold);
-  else if (fail)
+        "FAIL: %d of %d tiles differ by more than %g (at most %d may; loosen it with "
+        "--tile-threshold or --fail-tiles)\n",
+        t.over, t.tiles, o.tile_threshold, fail_tiles);
+  else if (fail && pixel_default)
     std::printf(
         "FAIL: %.4f%% of pixels differ by more than %g (the default limit: none may; loosen "
         "it with --threshold, --fail-fraction or --fail-rmse)\n",
         100 * c.fraction_over, o.threshold);
+  else if (fail)
+    std::printf("FAIL: beyond the given limits\n");
   return fail ? 4 : 0;
 }
 
@@ -880,7 +886,9 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.0, 1.0));
   diff->add_option("--tiles", dopt.tile,
                    "Also compare tile by tile: the mean absolute RGB difference of each N x N "
-                   "tile (after --blur), 1..16384")
+                   "tile (after --blur; the tiles at the right and bottom edges may be "
+                   "narrower); exit 4 if more than --fail-tiles (default 0) are over "
+                   "--tile-threshold, 1..16384")
       ->check(CLI::Range(1, 16384));
   diff->add_option("--tile-threshold", dopt.tile_threshold,
                    "A tile's mean difference counted as 'over', 0..1e6 (default 0.03)")
@@ -888,7 +896,8 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.0, 1e6))
       ->needs("--tiles");
   diff->add_option("--fail-tiles", dopt.fail_tiles,
-                   "Exit 4 if more than this many tiles are over the tile threshold")
+                   "With --tiles: exit 4 if more than this many tiles are over the tile "
+                   "threshold (default 0)")
       ->check(CLI::Range(0, 1 << 30))
       ->needs("--tiles");
   diff->add_option("-o,--output", dopt.out, "Write the absolute difference as EXR");

@@ -58,8 +58,9 @@ struct TexelParams;
 /// params.tolerance, at params.tip_tolerance where its hairs end (the t range
 /// from its shortest hair's end to its longest's), so that the thin tips lie where
 /// the strands' do, and at params.root_tolerance over its piece leaving the scalp (t0 =
-/// 0), where the hairs rise and bend over the partings (the finer of the two where a
-/// piece is both); the volumes are the strands' (widened where they curl).
+/// 0), where the hairs rise and bend over the partings: a piece is cut at the finest
+/// of the tolerances that apply to it (so neither makes a piece coarser than
+/// params.tolerance); the volumes are the strands' (widened where they curl).
 std::vector<StraightTexel> straight_texels(const style::Styled& styled, const Strands& strands,
                                            const TexelParams& params);
 /// The trilinear map of a straight texel: (u, v, s) -> world, with s = 0 at t0 and 1 at t1.

@@ -32,7 +32,8 @@ Comparison compare(const Image& a, const Image& b, int channels, float threshold
                    float blur_radius = 0);
 
 /// Tile-wise agreement of R G B after a Gaussian blur of `blur_radius` px: per tile of
-/// tile x tile pixels, the mean absolute difference over its pixels and channels.
+/// tile x tile pixels from the top left (those at the right and bottom edges clipped to
+/// the image), the mean absolute difference over its pixels and channels.
 struct TileComparison {
   int tiles = 0, over = 0;  ///< tiles compared, tiles whose mean is over the threshold
   double worst = 0;         ///< the largest tile mean

@@ -130,21 +130,25 @@ bool compare_tiles(const Image& a, const Image& b, float blur_radius, int tile, 
   return guarded(error, [&] {
     auto [A, B] = blurred(a, b, 3, blur_radius);
     t = {};
-    const int tx = a.width / tile, ty = a.height / tile;
+    // Tiles of tile x tile pixels from the top left; those at the right and bottom
+    // edges are clipped to the image (each tile's mean is over its own pixels).
+    const int tx = (a.width + tile - 1) / tile, ty = (a.height + tile - 1) / tile;
     std::vector<float> pa(size_t(tile) * tile * 3), pb(pa.size());
     for (int j = 0; j < ty; ++j)
       for (int i = 0; i < tx; ++i) {
-        OIIO::ROI roi(i * tile, (i + 1) * tile, j * tile, (j + 1) * tile, 0, 1, 0, 3);
+        const int x1 = std::min((i + 1) * tile, a.width), y1 = std::min((j + 1) * tile, a.height);
+        OIIO::ROI roi(i * tile, x1, j * tile, y1, 0, 1, 0, 3);
+        const size_t n = size_t(x1 - i * tile) * size_t(y1 - j * tile) * 3;
         A.get_pixels(roi, OIIO::TypeDesc::FLOAT, pa.data());
         B.get_pixels(roi, OIIO::TypeDesc::FLOAT, pb.data());
         double sum = 0, signed_sum = 0;
-        for (size_t k = 0; k < pa.size(); ++k)
+        for (size_t k = 0; k < n; ++k)
           sum += std::fabs(double(pa[k]) - pb[k]), signed_sum += double(pa[k]) - pb[k];
-        const double mean = sum / double(pa.size());
+        const double mean = sum / double(n);
         ++t.tiles;
         if (mean > threshold) ++t.over;
         if (mean > t.worst)
-          t.worst = mean, t.worst_signed = signed_sum / double(pa.size()), t.worst_x = i * tile,
+          t.worst = mean, t.worst_signed = signed_sum / double(n), t.worst_x = i * tile,
           t.worst_y = j * tile;
       }
     return true;

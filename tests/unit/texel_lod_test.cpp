@@ -43,6 +43,26 @@ image::TileComparison tiles(const Image& a, const Image& b) {
 
 }  // namespace
 
+// The tile criterion itself: tiles from the top left, those at the right and bottom
+// edges clipped to the image and counted, each tile's mean over its own pixels.
+TEST(ImageTiles, EdgeTilesAreClippedAndCounted) {
+  Image a(20, 12, {"R", "G", "B"}), b(20, 12, {"R", "G", "B"});
+  for (int y = 8; y < 12; ++y)  // the bottom right tile: 4 x 4 pixels of an 8 px grid
+    for (int x = 16; x < 20; ++x)
+      for (int c = 0; c < 3; ++c) a.pixel(x, y)[c] = 0.5f;
+  b.pixel(0, 0)[1] = 0.3f;  // a full tile: 0.3 over 64 pixels x 3 channels
+  image::TileComparison t = image::compare_tiles(a, b, 0.0f, 8, 0.03);
+  EXPECT_EQ(t.tiles, 6);  // 3 x 2
+  EXPECT_EQ(t.over, 1);
+  EXPECT_NEAR(t.worst, 0.5, 1e-6);  // a mean over the clipped tile's 16 pixels, not 64
+  EXPECT_NEAR(t.worst_signed, 0.5, 1e-6);
+  EXPECT_EQ(t.worst_x, 16);
+  EXPECT_EQ(t.worst_y, 8);
+  image::TileComparison u = image::compare_tiles(b, a, 0.0f, 8, 0.001);
+  EXPECT_EQ(u.over, 2);  // and the first tile's 0.3 / 192
+  EXPECT_NEAR(u.worst_signed, -0.5, 1e-6);
+}
+
 // The target is 0.03 for every 32 x 32 tile at 1024 x 1024 after a 6 px blur; here it
 // is scaled to 256 x 256 (1.5 px blur, 8 px tiles). A tile then holds 64 pixels, not
 // 1,024, and the strands' own variation shows: the same style with another seed has 6

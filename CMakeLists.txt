@@ -133,6 +133,8 @@ target_compile_definitions(tressel_texel_bench PRIVATE TRESSEL_SOURCE_DIR="${CMA
 add_executable(tressel_texel_criteria tools/bench/texel_criteria.cpp)
 target_link_libraries(tressel_texel_criteria PRIVATE tressel_scene)
 target_compile_definitions(tressel_texel_criteria PRIVATE TRESSEL_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+add_executable(tressel_texel_shadow_probe tools/bench/texel_shadow_probe.cpp)
+target_link_libraries(tressel_texel_shadow_probe PRIVATE tressel_render tressel_scene)
 
 if(TRESSEL_FUZZ)
   add_subdirectory(tests/fuzz)

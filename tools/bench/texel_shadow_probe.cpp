@@ -3,10 +3,18 @@
 // three ways: through the fibres (the strand renderer's shadow ray), by a texel march
 // from the strand's point, and from the light cache at the strand's (u, v, t) (what
 // render.shadows "texels" reads). Also the hairs the fibres' ray crosses and the
-// texels' expected crossings, each split into the strand's own volume and the others.
+// texels' expected crossings, each split into the strand's own volume and the others;
+// and the own volume's crossings marched in the curly volume's own coordinates (not
+// the straight texels'), with a stretch next to the strand skipped (its neighbours keep
+// apart), and the visibility they give with the texels' other volumes.
 // A diagnostic for docs/TEXELS.md ("What is left"); it prints figures, asserts nothing.
 //
-//   tressel_texel_shadow_probe SCENE.json X Y [SIZE]   (the tile at pixel (X, Y) of SIZE^2)
+// With "camera" after SIZE it follows the camera rays instead: at each pixel centre of
+// the tile, the distinct hairs the ray crosses through the fibres (to the head) against
+// the texels' expected crossings along it (their optical depth), split at volume t 0.2
+// (the roots), and the strands' coverage (the ray meets a fibre) against the texels'.
+//
+//   tressel_texel_shadow_probe SCENE.json X Y [SIZE [camera]]   (the tile at (X, Y) of SIZE^2)
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -24,9 +32,91 @@
 
 using namespace tressel;
 
+namespace {
+
+/// The curly volume's own fibre terms at (u, v, t) of texel volume vi (as
+/// hair::TexelSet::fibre_terms computes them, from the volume rather than a texel):
+/// its Jacobian, the unit fibre direction, the hairs per world area across the fibres
+/// and the fibre width 2 r alive.
+struct VolumePoint {
+  glm::mat3 J;  ///< columns Pu, Pv, Pt
+  Vec3 T;
+  float rho = 0, width = 0;
+};
+
+bool volume_point(const hair::TexelSet& ts, uint32_t vi, const Vec2& uv, float t,
+                  VolumePoint* out) {
+  const CurlyVolume& vol = ts.volumes[vi];
+  const Vec3 Pu = vol.eval(1, uv.y, t) - vol.eval(0, uv.y, t);
+  const Vec3 Pv = vol.eval(uv.x, 1, t) - vol.eval(uv.x, 0, t);
+  const Vec3 Pt = vol.tangent(uv.x, uv.y, t);
+  const float lt = glm::length(Pt);
+  out->J = glm::mat3(Pu, Pv, Pt);
+  if (!(lt > 0) || !(std::fabs(glm::determinant(out->J)) > 0)) return false;
+  out->T = Pt / lt;
+  const float r = ts.root_radius + (ts.tip_radius - ts.root_radius) * t;
+  const float alive = ts.ends[vi].alive(uv.x, uv.y, t);
+  const float hairs = vi < ts.volume_hairs.size() ? float(ts.volume_hairs[vi]) : 0.0f;
+  const float area = std::max(
+      {std::fabs(glm::dot(glm::cross(Pu, Pv), out->T)), hairs * alive * 4 * r * r, 1e-12f});
+  out->rho = ts.density[vi].at(0)(uv.x, uv.y) / area;
+  out->width = 2 * r * alive;
+  return true;
+}
+
+float sin_to(const Vec3& L, const Vec3& T) {
+  const float c = glm::dot(L, T);
+  return std::sqrt(std::max(0.0f, 1 - c * c));
+}
+
+/// The own volume's expected crossings from (u, v, t) of texel volume vi toward L,
+/// marched in the curly volume's own coordinates (Euler steps of the parameter path
+/// d(u, v, t)/ds = J^-1 L, J re-evaluated every step) until the path leaves the volume
+/// (its length to *exit); the first `exclusion` / sqrt(rho) of the path's length across
+/// the fibres is skipped (a hair's neighbours keep apart by about 1 / sqrt(rho)).
+double own_crossings(const hair::TexelSet& ts, uint32_t vi, Vec2 uv, float t, const Vec3& L,
+                     float exclusion, float* exit = nullptr) {
+  double depth = 0, across = 0, along = 0;
+  VolumePoint q;
+  for (int k = 0; k < 4000; ++k) {
+    if (exit) *exit = float(along);
+    if (uv.x < 0 || uv.x > 1 || uv.y < 0 || uv.y > 1 || t < 0 || t > 1) break;
+    if (!volume_point(ts, vi, uv, t, &q)) break;
+    const float sn = sin_to(L, q.T);
+    const float ds = 0.02f * std::min(glm::length(q.J[0]), glm::length(q.J[1]));
+    const float skip = q.rho > 0 ? exclusion / std::sqrt(q.rho) : 0.0f;
+    if (across >= skip) depth += double(q.rho * q.width * sn * ds);
+    across += sn * ds;
+    along += ds;
+    const Vec3 d = glm::inverse(q.J) * (ds * L);  // the parameters' change over ds
+    uv += Vec2(d.x, d.y), t += d.z;
+  }
+  return depth;
+}
+
+/// The same, linearized at the start: the parameter path is the straight line
+/// (u, v, t) + s J^-1 L to where it leaves the volume, the extinction the start's.
+double own_crossings_linear(const hair::TexelSet& ts, uint32_t vi, Vec2 uv, float t, const Vec3& L,
+                            float exclusion) {
+  VolumePoint q;
+  if (!volume_point(ts, vi, uv, t, &q)) return 0;
+  const Vec3 d = glm::inverse(q.J) * L, x(uv, t);
+  float s_exit = INFINITY;
+  for (int a = 0; a < 3; ++a) {
+    if (d[a] > 0) s_exit = std::min(s_exit, (1 - x[a]) / d[a]);
+    if (d[a] < 0) s_exit = std::min(s_exit, -x[a] / d[a]);
+  }
+  if (!(s_exit < INFINITY)) return 0;
+  const float across = s_exit * sin_to(L, q.T);
+  const float skip = q.rho > 0 ? exclusion / std::sqrt(q.rho) : 0.0f;
+  return double(q.rho * q.width * std::max(0.0f, across - skip));
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
   if (argc < 4) {
-    std::fprintf(stderr, "usage: %s SCENE.json X Y [SIZE]\n", argv[0]);
+    std::fprintf(stderr, "usage: %s SCENE.json X Y [SIZE [camera]]\n", argv[0]);
     return 2;
   }
   try {
@@ -62,7 +152,69 @@ int main(int argc, char** argv) {
     const float opacity = sc.material.hair.opacity;
     render::TexelIntegrator::Scratch scratch;
 
+    if (argc > 5 && std::string(argv[5]) == "camera") {
+      constexpr float kRoot = 0.2f;
+      double fib_root = 0, fib_rest = 0, tex_root = 0, tex_rest = 0, cov_f = 0, cov_t = 0;
+      const float scales[] = {1.0f, 1.12f, 1.3f, 1.5f, 2.0f};
+      double cov_s[5] = {0, 0, 0, 0, 0}, cov_f_root = 0, cov_s_root[5] = {0, 0, 0, 0, 0};
+      int rays_root = 0;
+      int rays = 0;
+      for (int y = y0; y < y0 + tile; ++y)
+        for (int x = x0; x < x0 + tile; ++x) {
+          const Vec3 d = camera.direction(float(x) + 0.5f, float(y) + 0.5f);
+          const auto hh = head.intersect(camera.eye, d, 0, INFINITY);
+          const float tfar = hh ? hh->t : INFINITY;
+          std::set<uint32_t> seen;
+          float t = 0;
+          for (int k = 0; k < 100000; ++k) {
+            const auto h = strands.intersect(camera.eye, d, t, tfar);
+            if (!h || h->geom != 1) break;
+            t = h->t + 1e-6f;
+            const uint32_t hair = curves.segment_hair[h->prim];
+            if (!seen.insert(hair).second) continue;
+            const float vt = model.strands.volume_t(hair, curves.along(h->prim, h->u));
+            (vt < kRoot ? fib_root : fib_rest)++;
+          }
+          cov_f += seen.empty() ? 0 : 1;
+          std::vector<accel::TexelInterval> all, root, rest;
+          texel_scene.gather(camera.eye, d, 0.0f, tfar, &all);
+          for (const auto& i : all) {
+            const auto& tx = texels.texels[i.texel];
+            (0.5f * (tx.t0 + tx.t1) < kRoot ? root : rest).push_back(i);
+          }
+          const double a = integrator.optical_depth(root, camera.eye, d, sc.render.texel.steps,
+                                                    0.0f, scratch, 50);
+          const double b = integrator.optical_depth(rest, camera.eye, d, sc.render.texel.steps,
+                                                    0.0f, scratch, 50);
+          tex_root += a, tex_rest += b;
+          cov_t += 1 - std::exp(-render::TexelIntegrator::kCameraCoverage * (a + b));
+          for (int j = 0; j < 5; ++j) cov_s[j] += 1 - std::exp(-scales[j] * (a + b));
+          if (a > b) {
+            ++rays_root;
+            cov_f_root += seen.empty() ? 0 : 1;
+            for (int j = 0; j < 5; ++j) cov_s_root[j] += 1 - std::exp(-scales[j] * (a + b));
+          }
+          ++rays;
+        }
+      std::printf("tile (%d, %d) of %d^2, %d camera rays (pixel centres)\n", x0, y0, size, rays);
+      std::printf("  crossings: fibres %.3f roots (t < %.1f) + %.3f rest; texels %.3f + %.3f\n",
+                  fib_root / rays, kRoot, fib_rest / rays, tex_root / rays, tex_rest / rays);
+      std::printf("  coverage: fibres %.3f, texels %.3f (1 - exp(-%.2f depth))\n", cov_f / rays,
+                  cov_t / rays, double(render::TexelIntegrator::kCameraCoverage));
+      std::printf("  texels' coverage with the depth scaled by 1, 1.12, 1.3, 1.5, 2:");
+      for (int j = 0; j < 5; ++j) std::printf(" %.3f", cov_s[j] / rays);
+      std::printf("\n  the %d rays mostly through roots: fibres %.3f, texels", rays_root,
+                  rays_root ? cov_f_root / rays_root : 0.0);
+      for (int j = 0; j < 5; ++j) std::printf(" %.3f", rays_root ? cov_s_root[j] / rays_root : 0.0);
+      std::printf("\n");
+      return 0;
+    }
+
     double fibres = 0, march = 0, cache = 0, own_f = 0, other_f = 0, own_t = 0, other_t = 0;
+    const float exclusions[] = {0.0f, 0.5f, 0.7f, 1.0f};
+    double own_v[4] = {0, 0, 0, 0}, own_l[4] = {0, 0, 0, 0};
+    double vis_fib = 0, vis_old = 0, vis_new = 0, vis_lin = 0, own_f_near = 0, own_t_far = 0,
+           vis_hyb = 0;
     int points = 0, counted = 0;
     for (int y = y0; y < y0 + tile; ++y)
       for (int x = x0; x < x0 + tile; ++x) {
@@ -80,6 +232,12 @@ int main(int argc, char** argv) {
         if (head.occluded(p, L, 1e-4f, INFINITY)) continue;
         // The fibres: distinct hairs, closest hit after closest hit (the strand's own
         // hair skipped, as its shadow ray does).
+        float exit_d = 0;
+        {
+          const float cc = curves.along(hit->prim, hit->u);
+          own_crossings(texels, volume, texels.texel_uv(volume, model.strands.uv_at(hair, cc)),
+                        model.strands.volume_t(hair, cc), L, 0.0f, &exit_d);
+        }
         std::set<uint32_t> seen{hair};
         float t = 0;
         for (int k = 0; k < 100000; ++k) {
@@ -87,8 +245,10 @@ int main(int argc, char** argv) {
           if (!h || h->geom != 1) break;
           t = h->t + 1e-6f;
           const uint32_t other = curves.segment_hair[h->prim];
-          if (seen.insert(other).second)
+          if (seen.insert(other).second) {
             (model.strands.volume[other] == volume ? own_f : other_f)++;
+            if (model.strands.volume[other] == volume && h->t <= exit_d) own_f_near++;
+          }
         }
         // The texels: expected crossings (optical depth at fibre opacity 1) by volume.
         std::vector<accel::TexelInterval> all, own, others;
@@ -96,6 +256,33 @@ int main(int argc, char** argv) {
         for (const auto& i : all)
           (texels.texels[i.texel].volume == volume ? own : others).push_back(i);
         own_t += integrator.optical_depth(own, p, L, sc.render.texel.steps, 0.0f, scratch, 50);
+        {
+          const float cc = curves.along(hit->prim, hit->u);
+          const Vec2 tuv = texels.texel_uv(volume, model.strands.uv_at(hair, cc));
+          const float vt = model.strands.volume_t(hair, cc);
+          double e1 = 0, l1 = 0;
+          for (int j = 0; j < 4; ++j) {
+            const double e = own_crossings(texels, volume, tuv, vt, L, exclusions[j]);
+            const double l = own_crossings_linear(texels, volume, tuv, vt, L, exclusions[j]);
+            own_v[j] += e, own_l[j] += l;
+            if (j == 3) e1 = e, l1 = l;
+          }
+          const double o =
+              integrator.optical_depth(own, p, L, sc.render.texel.steps, 0.0f, scratch, 50);
+          const double x =
+              integrator.optical_depth(others, p, L, sc.render.texel.steps, 0.0f, scratch, 50);
+          vis_fib += strands.transmittance(p, L, 0.0f, INFINITY, hair);
+          vis_old += std::exp(-opacity * (o + x));
+          vis_new += std::exp(-opacity * (e1 + x));
+          vis_lin += std::exp(-opacity * (l1 + x));
+          std::vector<accel::TexelInterval> far;
+          for (auto iv : own)
+            if (iv.t1 > exit_d) iv.t0 = std::max(iv.t0, exit_d), far.push_back(iv);
+          const double of =
+              integrator.optical_depth(far, p, L, sc.render.texel.steps, 0.0f, scratch, 50);
+          own_t_far += of;
+          vis_hyb += std::exp(-opacity * (e1 + of + x));
+        }
         other_t += integrator.optical_depth(others, p, L, sc.render.texel.steps, 0.0f, scratch, 50);
         ++counted;
       }
@@ -113,6 +300,25 @@ int main(int argc, char** argv) {
           "  crossings (%d points the head does not shadow): fibres %.3f own volume + %.3f others; "
           "texels %.3f + %.3f\n",
           counted, own_f / counted, other_f / counted, own_t / counted, other_t / counted);
+    if (counted)
+      std::printf(
+          "  own volume marched in its own coordinates, exclusion 0, 0.5, 0.7, 1: %.3f %.3f %.3f "
+          "%.3f\n",
+          own_v[0] / counted, own_v[1] / counted, own_v[2] / counted, own_v[3] / counted);
+    if (counted)
+      std::printf("  linearized at the start, exclusion 0, 0.5, 0.7, 1: %.3f %.3f %.3f %.3f\n",
+                  own_l[0] / counted, own_l[1] / counted, own_l[2] / counted, own_l[3] / counted);
+    if (counted)
+      std::printf(
+          "  visibility over those points: fibres %.3f; texels (own + others) %.3f; "
+          "own marched (exclusion 1) + others %.3f; own linearized + others %.3f\n",
+          vis_fib / counted, vis_old / counted, vis_new / counted, vis_lin / counted);
+    if (counted)
+      std::printf(
+          "  fibres' own crossings within the march's exit %.3f (beyond %.3f); texels' own "
+          "beyond it %.3f; own marched + texels' own beyond + others: visibility %.3f\n",
+          own_f_near / counted, (own_f - own_f_near) / counted, own_t_far / counted,
+          vis_hyb / counted);
     return 0;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "tressel_texel_shadow_probe: error: %s\n", e.what());

@@ -12,9 +12,13 @@
 // With "camera" after SIZE it follows the camera rays instead: at each pixel centre of
 // the tile, the distinct hairs the ray crosses through the fibres (to the head) against
 // the texels' expected crossings along it (their optical depth), split at volume t 0.2
-// (the roots), and the strands' coverage (the ray meets a fibre) against the texels'.
+// (the roots), and the strands' coverage (the ray meets a fibre) against the texels',
+// also binned by the texels' depth on the ray (the coverage law the texels assume,
+// 1 - exp(-kCameraCoverage depth), against the fibres'). X Y "frame frame": every
+// pixel centre of the frame that meets hair.
 //
 //   tressel_texel_shadow_probe SCENE.json X Y [SIZE [camera]]   (the tile at (X, Y) of SIZE^2)
+//   tressel_texel_shadow_probe SCENE.json frame frame SIZE camera
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -121,9 +125,12 @@ int main(int argc, char** argv) {
   }
   try {
     scene::Scene sc = scene::load_scene(argv[1]);
-    const int x0 = std::atoi(argv[2]), y0 = std::atoi(argv[3]);
-    const int size = argc > 4 ? std::atoi(argv[4]) : 1024, tile = 32;
-    if (size < tile || x0 < 0 || y0 < 0 || x0 + tile > size || y0 + tile > size)
+    // "frame frame": the camera mode over the whole frame.
+    const bool frame = std::string(argv[2]) == "frame";
+    const int x0 = frame ? 0 : std::atoi(argv[2]), y0 = frame ? 0 : std::atoi(argv[3]);
+    const int size = argc > 4 ? std::atoi(argv[4]) : 1024;
+    const int tile = frame ? size : 32;
+    if (size < 32 || x0 < 0 || y0 < 0 || x0 + tile > size || y0 + tile > size)
       throw InputError("the tile at (" + std::string(argv[2]) + ", " + argv[3] +
                        ") must lie inside a frame of at least 32 px");
     const scene::Light* light = nullptr;
@@ -158,7 +165,11 @@ int main(int argc, char** argv) {
       const float scales[] = {1.0f, 1.12f, 1.3f, 1.5f, 2.0f};
       double cov_s[5] = {0, 0, 0, 0, 0}, cov_f_root = 0, cov_s_root[5] = {0, 0, 0, 0, 0};
       int rays_root = 0;
+      double by_n_rays[4] = {0, 0, 0, 0}, by_n_depth[4] = {0, 0, 0, 0}, by_n_low[4] = {0, 0, 0, 0};
       int rays = 0;
+      // The fibres' coverage against the texels' depth along the same ray, binned by it.
+      const double bins[] = {0, 0.25, 0.5, 0.75, 1, 1.5, 2, 3, 1e30};
+      double bin_rays[8] = {}, bin_hit[8] = {}, bin_depth[8] = {};
       for (int y = y0; y < y0 + tile; ++y)
         for (int x = x0; x < x0 + tile; ++x) {
           const Vec3 d = camera.direction(float(x) + 0.5f, float(y) + 0.5f);
@@ -175,7 +186,6 @@ int main(int argc, char** argv) {
             const float vt = model.strands.volume_t(hair, curves.along(h->prim, h->u));
             (vt < kRoot ? fib_root : fib_rest)++;
           }
-          cov_f += seen.empty() ? 0 : 1;
           std::vector<accel::TexelInterval> all, root, rest;
           texel_scene.gather(camera.eye, d, 0.0f, tfar, &all);
           for (const auto& i : all) {
@@ -186,7 +196,14 @@ int main(int argc, char** argv) {
                                                     0.0f, scratch, 50);
           const double b = integrator.optical_depth(rest, camera.eye, d, sc.render.texel.steps,
                                                     0.0f, scratch, 50);
+          if (frame && seen.empty() && a + b <= 0) continue;  // no hair on this ray
+          cov_f += seen.empty() ? 0 : 1;
           tex_root += a, tex_rest += b;
+          const int nb = std::min<int>(3, int(seen.size()));
+          by_n_rays[nb] += 1, by_n_depth[nb] += a + b, by_n_low[nb] += (a + b < 0.3) ? 1 : 0;
+          int bi = 0;
+          while (bi < 7 && !(a + b < bins[bi + 1])) ++bi;
+          bin_rays[bi] += 1, bin_hit[bi] += seen.empty() ? 0 : 1, bin_depth[bi] += a + b;
           cov_t += 1 - std::exp(-render::TexelIntegrator::kCameraCoverage * (a + b));
           for (int j = 0; j < 5; ++j) cov_s[j] += 1 - std::exp(-scales[j] * (a + b));
           if (a > b) {
@@ -196,11 +213,33 @@ int main(int argc, char** argv) {
           }
           ++rays;
         }
-      std::printf("tile (%d, %d) of %d^2, %d camera rays (pixel centres)\n", x0, y0, size, rays);
+      if (frame)
+        std::printf("the frame of %d^2: %d camera rays (pixel centres) that meet hair\n", size,
+                    rays);
+      else
+        std::printf("tile (%d, %d) of %d^2, %d camera rays (pixel centres)\n", x0, y0, size, rays);
       std::printf("  crossings: fibres %.3f roots (t < %.1f) + %.3f rest; texels %.3f + %.3f\n",
                   fib_root / rays, kRoot, fib_rest / rays, tex_root / rays, tex_rest / rays);
       std::printf("  coverage: fibres %.3f, texels %.3f (1 - exp(-%.2f depth))\n", cov_f / rays,
                   cov_t / rays, double(render::TexelIntegrator::kCameraCoverage));
+      std::printf("  by the hairs the fibres' ray crosses (0, 1, 2, 3+): rays");
+      for (int j = 0; j < 4; ++j) std::printf(" %.0f", by_n_rays[j]);
+      std::printf("; texels' mean depth");
+      for (int j = 0; j < 4; ++j)
+        std::printf(" %.3f", by_n_rays[j] ? by_n_depth[j] / by_n_rays[j] : 0.0);
+      std::printf("; share with depth < 0.3");
+      for (int j = 0; j < 4; ++j)
+        std::printf(" %.2f", by_n_rays[j] ? by_n_low[j] / by_n_rays[j] : 0.0);
+      std::printf("\n");
+      std::printf("  the fibres' coverage by the texels' depth on the ray:\n");
+      for (int j = 0; j < 8; ++j)
+        if (bin_rays[j] > 0) {
+          const double m = bin_depth[j] / bin_rays[j];
+          std::printf("    depth [%g, %g): %6.0f rays, mean depth %.3f: fibres %.3f, texels %.3f\n",
+                      bins[j], j < 7 ? bins[j + 1] : INFINITY, bin_rays[j], m,
+                      bin_hit[j] / bin_rays[j],
+                      1 - std::exp(-render::TexelIntegrator::kCameraCoverage * m));
+        }
       std::printf("  texels' coverage with the depth scaled by 1, 1.12, 1.3, 1.5, 2:");
       for (int j = 0; j < 5; ++j) std::printf(" %.3f", cov_s[j] / rays);
       std::printf("\n  the %d rays mostly through roots: fibres %.3f, texels", rays_root,

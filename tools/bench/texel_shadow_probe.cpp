@@ -6,7 +6,8 @@
 // texels' expected crossings, each split into the strand's own volume and the others;
 // and the own volume's crossings marched in the curly volume's own coordinates (not
 // the straight texels'), with a stretch next to the strand skipped (its neighbours keep
-// apart), and the visibility they give with the texels' other volumes.
+// apart), and the visibility they give with the texels' other volumes (and with the
+// own volume's crossings exactly as the fibre shadow ray counted them).
 // A diagnostic for docs/TEXELS.md ("What is left"); it prints figures, asserts nothing.
 //
 // With "camera" after SIZE it follows the camera rays instead: at each pixel centre of
@@ -253,7 +254,7 @@ int main(int argc, char** argv) {
     const float exclusions[] = {0.0f, 0.5f, 0.7f, 1.0f};
     double own_v[4] = {0, 0, 0, 0}, own_l[4] = {0, 0, 0, 0};
     double vis_fib = 0, vis_old = 0, vis_new = 0, vis_lin = 0, own_f_near = 0, own_t_far = 0,
-           vis_hyb = 0;
+           vis_hyb = 0, vis_exact_own = 0;
     int points = 0, counted = 0;
     for (int y = y0; y < y0 + tile; ++y)
       for (int x = x0; x < x0 + tile; ++x) {
@@ -279,6 +280,7 @@ int main(int argc, char** argv) {
         }
         std::set<uint32_t> seen{hair};
         float t = 0;
+        int own_here = 0;
         for (int k = 0; k < 100000; ++k) {
           const auto h = strands.intersect(p, L, t, INFINITY);
           if (!h || h->geom != 1) break;
@@ -286,6 +288,7 @@ int main(int argc, char** argv) {
           const uint32_t other = curves.segment_hair[h->prim];
           if (seen.insert(other).second) {
             (model.strands.volume[other] == volume ? own_f : other_f)++;
+            if (model.strands.volume[other] == volume) ++own_here;
             if (model.strands.volume[other] == volume && h->t <= exit_d) own_f_near++;
           }
         }
@@ -321,6 +324,7 @@ int main(int argc, char** argv) {
               integrator.optical_depth(far, p, L, sc.render.texel.steps, 0.0f, scratch, 50);
           own_t_far += of;
           vis_hyb += std::exp(-opacity * (e1 + of + x));
+          vis_exact_own += std::pow(1 - opacity, own_here) * std::exp(-opacity * x);
         }
         other_t += integrator.optical_depth(others, p, L, sc.render.texel.steps, 0.0f, scratch, 50);
         ++counted;
@@ -358,6 +362,9 @@ int main(int argc, char** argv) {
           "beyond it %.3f; own marched + texels' own beyond + others: visibility %.3f\n",
           own_f_near / counted, (own_f - own_f_near) / counted, own_t_far / counted,
           vis_hyb / counted);
+    if (counted)
+      std::printf("  the fibres' own crossings exactly with the texels' others: visibility %.3f\n",
+                  vis_exact_own / counted);
     return 0;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "tressel_texel_shadow_probe: error: %s\n", e.what());

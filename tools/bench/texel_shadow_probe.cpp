@@ -7,7 +7,8 @@
 // and the own volume's crossings marched in the curly volume's own coordinates (not
 // the straight texels'), with a stretch next to the strand skipped (its neighbours keep
 // apart), and the visibility they give with the texels' other volumes (and with the
-// own volume's crossings exactly as the fibre shadow ray counted them).
+// own volume's crossings exactly as the fibre shadow ray counted them, and as counted
+// among the volume's hairs in its cross-section at the strand's t).
 // A diagnostic for docs/TEXELS.md ("What is left"); it prints figures, asserts nothing.
 //
 // With "camera" after SIZE it follows the camera rays instead: at each pixel centre of
@@ -115,6 +116,29 @@ double own_crossings_linear(const hair::TexelSet& ts, uint32_t vi, Vec2 uv, floa
   const float across = s_exit * sin_to(L, q.T);
   const float skip = q.rho > 0 ? exclusion / std::sqrt(q.rho) : 0.0f;
   return double(q.rho * q.width * std::max(0.0f, across - skip));
+}
+
+/// The own volume's hairs that a line from p toward L crosses, counted in the volume's
+/// cross-section at t (the hairs locally straight and parallel to the fibre direction
+/// there): those alive at t, other than `self`, whose axis passes within their radius
+/// of the line, ahead of p.
+int own_crossings_in_section(const scene::Model& model, const std::vector<uint32_t>& hairs,
+                             uint32_t self, const Vec3& p, const Vec2& uv, float t, const Vec3& L,
+                             float root_radius, float tip_radius) {
+  const CurlyVolume& vol = model.styled.volumes[model.strands.volume[self]];
+  const Vec3 T = glm::normalize(vol.tangent(uv.x, uv.y, t));
+  const Vec3 across = L - glm::dot(L, T) * T;
+  if (!(glm::length(across) > 1e-4f)) return 0;
+  const Vec3 l = glm::normalize(across);
+  const float r = root_radius + (tip_radius - root_radius) * t;
+  int n = 0;
+  for (uint32_t o : hairs) {
+    if (o == self || model.strands.t_end[o] < t) continue;
+    Vec3 d = vol.eval(model.strands.uv[o].x, model.strands.uv[o].y, t) - p;
+    d -= glm::dot(d, T) * T;
+    if (glm::dot(d, l) > 0 && glm::length(glm::cross(d, l)) < r) ++n;
+  }
+  return n;
 }
 
 }  // namespace
@@ -254,7 +278,11 @@ int main(int argc, char** argv) {
     const float exclusions[] = {0.0f, 0.5f, 0.7f, 1.0f};
     double own_v[4] = {0, 0, 0, 0}, own_l[4] = {0, 0, 0, 0};
     double vis_fib = 0, vis_old = 0, vis_new = 0, vis_lin = 0, own_f_near = 0, own_t_far = 0,
-           vis_hyb = 0, vis_exact_own = 0;
+           vis_hyb = 0, vis_exact_own = 0, own_section = 0, vis_section = 0;
+    std::vector<std::vector<uint32_t>> of_volume(model.styled.volumes.size());
+    for (size_t h = 0; h < model.strands.size(); ++h)
+      if (model.strands.volume[h] < of_volume.size())
+        of_volume[model.strands.volume[h]].push_back(uint32_t(h));
     int points = 0, counted = 0;
     for (int y = y0; y < y0 + tile; ++y)
       for (int x = x0; x < x0 + tile; ++x) {
@@ -325,6 +353,13 @@ int main(int argc, char** argv) {
           own_t_far += of;
           vis_hyb += std::exp(-opacity * (e1 + of + x));
           vis_exact_own += std::pow(1 - opacity, own_here) * std::exp(-opacity * x);
+          if (!model.strands.is_curled(hair)) {
+            const int n =
+                own_crossings_in_section(model, of_volume[volume], hair, p, model.strands.uv[hair],
+                                         vt, L, sc.hair.root_radius, sc.hair.tip_radius);
+            own_section += n;
+            vis_section += std::pow(1 - opacity, n) * std::exp(-opacity * x);
+          }
         }
         other_t += integrator.optical_depth(others, p, L, sc.render.texel.steps, 0.0f, scratch, 50);
         ++counted;
@@ -365,6 +400,11 @@ int main(int argc, char** argv) {
     if (counted)
       std::printf("  the fibres' own crossings exactly with the texels' others: visibility %.3f\n",
                   vis_exact_own / counted);
+    if (counted)
+      std::printf(
+          "  own crossings counted in the volume's cross-section (straight hairs): %.3f; "
+          "with the texels' others: visibility %.3f\n",
+          own_section / counted, vis_section / counted);
     return 0;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "tressel_texel_shadow_probe: error: %s\n", e.what());

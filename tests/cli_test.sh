@@ -190,6 +190,11 @@ JSON
 [ $rc -ge 2 ] && [ $rc -ne 4 ] && grep -q -- '--fail-tiles requires --tiles' "$work/err"; check "diff --fail-tiles without --tiles is rejected" $?
 "$tressel" diff "$g/short_hair_small/reference.exr" "$g/short_hair_small/reference.exr" --tiles 7 >"$work/out"; rc=$?
 [ $rc -eq 0 ] && grep -q 'tiles 7 x 7 px  0 of 529 ' "$work/out"; check "diff --tiles counts the clipped tiles at the edges (160 px in 7 px tiles: 23 x 23)" $?
+"$tressel" diff "$g/short_hair_small/reference.exr" "$g/long_hair_small/reference.exr" --blur 1.5 --tiles 8 --list-tiles >"$work/out"; rc=$?
+over=$(sed -n 's/.*tiles 8 x 8 px  \([0-9]*\) of .*/\1/p' "$work/out")
+[ $rc -eq 4 ] && [ "${over:-0}" -gt 0 ] && [ "$(grep -c '^    tile at (' "$work/out")" -eq "$over" ]; check "diff --list-tiles prints every tile over the threshold" $?
+"$tressel" diff "$g/short_hair_small/reference.exr" "$g/short_hair_small/reference.exr" --list-tiles 2>"$work/err"; rc=$?
+[ $rc -ge 2 ] && [ $rc -ne 4 ] && grep -q -- '--list-tiles requires --tiles' "$work/err"; check "diff --list-tiles without --tiles is rejected" $?
 oiiotool --create 16x16 1 -o "$work/grey.exr" && "$tressel" diff "$work/grey.exr" "$work/grey.exr" --tiles 8 2>"$work/err"; rc=$?
 [ $rc -eq 1 ] && grep -q 'diff --tiles compares R, G and B: .*grey.exr has 1 channel(s)' "$work/err"; check "diff --tiles of one-channel images says why not" $?
 

@@ -644,6 +644,7 @@ struct DiffOptions {
   int tile = 0;                  ///< --tiles: tile size in pixels (0: no tile comparison)
   double tile_threshold = 0.03;  ///< --tile-threshold: a tile's mean |a - b| counted as 'over'
   int fail_tiles = -1;           ///< --fail-tiles: most tiles allowed over (-1: not given)
+  bool list_tiles = false;       ///< --list-tiles: print every tile over the threshold
 };
 
 /// Compares two images (RGB) with OpenImageIO; exit 0 within the limits, 4 beyond them.
@@ -688,6 +689,9 @@ int cmd_diff(const DiffOptions& o) {
         "(%d, %d)\n",
         o.tile, o.tile, t.over, t.tiles, o.tile_threshold, t.worst, t.worst_signed, t.worst_x,
         t.worst_y);
+    if (o.list_tiles)
+      for (const image::TileComparison::Tile& k : t.over_tiles)
+        std::printf("    tile at (%d, %d): %.4f (a - b %+.4f)\n", k.x, k.y, k.mean, k.mean_signed);
   }
   if (!o.out.empty()) {
     Image d(a.width, a.height, {"R", "G", "B"});
@@ -899,6 +903,10 @@ int main(int argc, char** argv) {
                    "With --tiles: exit 4 if more than this many tiles are over the tile "
                    "threshold (default 0)")
       ->check(CLI::Range(0, 1 << 30))
+      ->needs("--tiles");
+  diff->add_flag("--list-tiles", dopt.list_tiles,
+                 "With --tiles: print every tile over the tile threshold (its top left pixel, "
+                 "its mean |a - b| and its mean a - b), the largest first")
       ->needs("--tiles");
   diff->add_option("-o,--output", dopt.out, "Write the absolute difference as EXR");
   std::string info_path;

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include "core/atomic_file.h"
 #include "core/image.h"
@@ -39,6 +40,13 @@ struct TileComparison {
   double worst = 0;         ///< the largest tile mean
   double worst_signed = 0;  ///< that tile's mean of a - b (negative: a darker)
   int worst_x = 0, worst_y = 0;
+  /// One tile: its top left pixel, its mean |a - b| and its mean a - b.
+  struct Tile {
+    int x = 0, y = 0;
+    double mean = 0, mean_signed = 0;
+  };
+  /// The tiles over the threshold, the largest mean first (ties: in row order).
+  std::vector<Tile> over_tiles;
 };
 TileComparison compare_tiles(const Image& a, const Image& b, float blur_radius, int tile,
                              double threshold);

@@ -4,6 +4,7 @@
 #include <OpenImageIO/imagebufalgo.h>
 #include <OpenImageIO/imageio.h>
 
+#include <algorithm>
 #include <cmath>
 #include <exception>
 #include <vector>
@@ -145,12 +146,17 @@ bool compare_tiles(const Image& a, const Image& b, float blur_radius, int tile, 
         for (size_t k = 0; k < n; ++k)
           sum += std::fabs(double(pa[k]) - pb[k]), signed_sum += double(pa[k]) - pb[k];
         const double mean = sum / double(n);
+        const double mean_signed = signed_sum / double(n);
         ++t.tiles;
-        if (mean > threshold) ++t.over;
+        if (mean > threshold)
+          ++t.over, t.over_tiles.push_back({i * tile, j * tile, mean, mean_signed});
         if (mean > t.worst)
-          t.worst = mean, t.worst_signed = signed_sum / double(n), t.worst_x = i * tile,
-          t.worst_y = j * tile;
+          t.worst = mean, t.worst_signed = mean_signed, t.worst_x = i * tile, t.worst_y = j * tile;
       }
+    std::stable_sort(t.over_tiles.begin(), t.over_tiles.end(),
+                     [](const TileComparison::Tile& p, const TileComparison::Tile& q) {
+                       return p.mean > q.mean;
+                     });
     return true;
   });
 }

@@ -58,9 +58,20 @@ TEST(ImageTiles, EdgeTilesAreClippedAndCounted) {
   EXPECT_NEAR(t.worst_signed, 0.5, 1e-6);
   EXPECT_EQ(t.worst_x, 16);
   EXPECT_EQ(t.worst_y, 8);
+  ASSERT_EQ(t.over_tiles.size(), 1u);
+  EXPECT_EQ(t.over_tiles[0].x, 16);
+  EXPECT_EQ(t.over_tiles[0].y, 8);
   image::TileComparison u = image::compare_tiles(b, a, 0.0f, 8, 0.001);
   EXPECT_EQ(u.over, 2);  // and the first tile's 0.3 / 192
   EXPECT_NEAR(u.worst_signed, -0.5, 1e-6);
+  // Every tile over, the largest first: the clipped corner, then the top left.
+  ASSERT_EQ(u.over_tiles.size(), 2u);
+  EXPECT_EQ(u.over_tiles[0].x, 16);
+  EXPECT_NEAR(u.over_tiles[0].mean_signed, -0.5, 1e-6);
+  EXPECT_EQ(u.over_tiles[1].x, 0);
+  EXPECT_EQ(u.over_tiles[1].y, 0);
+  EXPECT_NEAR(u.over_tiles[1].mean, 0.3 / 192, 1e-6);
+  EXPECT_NEAR(u.over_tiles[1].mean_signed, 0.3 / 192, 1e-6);
 }
 
 // The target is 0.03 for every 32 x 32 tile at 1024 x 1024 after a 6 px blur; here it

@@ -182,6 +182,21 @@ struct Probe {
     L = glm::normalize(light->direction);
     opacity = sc.material.hair.opacity;
   }
+  /// Calls f(hair, hit) for each distinct hair the ray o + t d crosses over (0, tfar),
+  /// nearest first (closest hit after closest hit), `skip` not counted; returns how many.
+  template <class F>
+  size_t for_each_hair(const Vec3& o, const Vec3& d, float tfar, uint32_t skip, F&& f) const {
+    std::set<uint32_t> seen{skip};
+    float t = 0;
+    for (int k = 0; k < 100000; ++k) {
+      const auto h = strands->intersect(o, d, t, tfar);
+      if (!h || h->geom != 1) break;
+      t = h->t + 1e-6f;
+      const uint32_t hair = curves.segment_hair[h->prim];
+      if (seen.insert(hair).second) f(hair, *h);
+    }
+    return seen.size() - 1;
+  }
   /// The texels' expected crossings over some of a ray's intervals.
   double depth(const std::vector<accel::TexelInterval>& iv, const Vec3& o, const Vec3& d,
                render::TexelIntegrator::Scratch& scratch) const {
@@ -208,17 +223,11 @@ void camera_rays(const Probe& P, int x0, int y0, int tile, bool frame) {
       const Vec3 d = P.camera->direction(float(x) + 0.5f, float(y) + 0.5f);
       const auto hh = P.head->intersect(eye, d, 0, INFINITY);
       const float tfar = hh ? hh->t : INFINITY;
-      std::set<uint32_t> seen;
-      float t = 0;
-      for (int k = 0; k < 100000; ++k) {
-        const auto h = P.strands->intersect(eye, d, t, tfar);
-        if (!h || h->geom != 1) break;
-        t = h->t + 1e-6f;
-        const uint32_t hair = P.curves.segment_hair[h->prim];
-        if (!seen.insert(hair).second) continue;
-        const float vt = model.strands.volume_t(hair, P.curves.along(h->prim, h->u));
-        (vt < kRoot ? fib_root : fib_rest)++;
-      }
+      const size_t crossed =
+          P.for_each_hair(eye, d, tfar, UINT32_MAX, [&](uint32_t hair, const accel::Hit& h) {
+            const float vt = model.strands.volume_t(hair, P.curves.along(h.prim, h.u));
+            (vt < kRoot ? fib_root : fib_rest)++;
+          });
       std::vector<accel::TexelInterval> all, root, rest;
       P.texel_scene->gather(eye, d, 0.0f, tfar, &all);
       for (const auto& i : all) {
@@ -226,11 +235,11 @@ void camera_rays(const Probe& P, int x0, int y0, int tile, bool frame) {
         (0.5f * (tx.t0 + tx.t1) < kRoot ? root : rest).push_back(i);
       }
       const double a = P.depth(root, eye, d, scratch), b = P.depth(rest, eye, d, scratch);
-      if (frame && seen.empty() && a + b <= 0) continue;  // no hair on this ray
-      const double hit = seen.empty() ? 0 : 1;
+      if (frame && !crossed && a + b <= 0) continue;  // no hair on this ray
+      const double hit = crossed ? 1 : 0;
       cov_f += hit;
       tex_root += a, tex_rest += b;
-      const int nb = std::min<int>(3, int(seen.size()));
+      const int nb = std::min<int>(3, int(crossed));
       by_n_rays[nb] += 1, by_n_depth[nb] += a + b, by_n_low[nb] += (a + b < 0.3) ? 1 : 0;
       int bi = 0;
       while (bi < 7 && !(a + b < bins[bi + 1])) ++bi;
@@ -314,22 +323,15 @@ void shadow_points(const Probe& P, int x0, int y0, int tile) {
       own_crossings(texels, volume, tuv, vt, L, 0.0f, &exit_d);
       // The fibres: distinct hairs, closest hit after closest hit (the strand's own
       // hair skipped, as its shadow ray does).
-      std::set<uint32_t> seen{hair};
-      float t = 0;
       int own_here = 0;
-      for (int k = 0; k < 100000; ++k) {
-        const auto h = P.strands->intersect(p, L, t, INFINITY);
-        if (!h || h->geom != 1) break;
-        t = h->t + 1e-6f;
-        const uint32_t other = P.curves.segment_hair[h->prim];
-        if (!seen.insert(other).second) continue;
+      P.for_each_hair(p, L, INFINITY, hair, [&](uint32_t other, const accel::Hit& h) {
         if (model.strands.volume[other] != volume) {
           ++other_f;
-          continue;
+          return;
         }
         ++own_f, ++own_here;
-        if (h->t <= exit_d) ++own_f_near;
-      }
+        if (h.t <= exit_d) ++own_f_near;
+      });
       // The texels: expected crossings (optical depth at fibre opacity 1) by volume.
       std::vector<accel::TexelInterval> all, own, others, far;
       P.texel_scene->gather(p, L, 1e-4f, INFINITY, &all);

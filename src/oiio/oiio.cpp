@@ -148,11 +148,11 @@ bool compare_tiles(const Image& a, const Image& b, float blur_radius, int tile, 
         const double mean = sum / double(n);
         const double mean_signed = signed_sum / double(n);
         ++t.tiles;
-        if (mean > threshold)
-          ++t.over, t.over_tiles.push_back({i * tile, j * tile, mean, mean_signed});
+        if (mean > threshold) t.over_tiles.push_back({i * tile, j * tile, mean, mean_signed});
         if (mean > t.worst)
           t.worst = mean, t.worst_signed = mean_signed, t.worst_x = i * tile, t.worst_y = j * tile;
       }
+    t.over = int(t.over_tiles.size());
     std::stable_sort(t.over_tiles.begin(), t.over_tiles.end(),
                      [](const TileComparison::Tile& p, const TileComparison::Tile& q) {
                        return p.mean > q.mean;

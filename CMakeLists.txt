@@ -61,7 +61,7 @@ function(tressel_module name)
 endfunction()
 
 tressel_module(core LIBS glm::glm)
-tressel_module(accel DEPENDS core PRIVATE_LIBS embree)
+tressel_module(accel DEPENDS core PRIVATE_LIBS embree TBB::tbb)
 tressel_module(head DEPENDS core PRIVATE_LIBS tinyobjloader::tinyobjloader TBB::tbb)
 # head.source "scan": the shipped scan assembled into the binary (src/head/scan.cpp).
 set(TRESSEL_SCAN_OBJ ${CMAKE_SOURCE_DIR}/data/heads/lee_perry_smith.obj)

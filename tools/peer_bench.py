@@ -5,7 +5,7 @@ same strands (tressel export .txt), the same head (tressel export .head.obj), th
 camera, the scene's first shadowed light (the only light in both), its resolution and
 spp; Mitsuba runs its `direct` integrator with one emitter sample and its `hair` BSDF.
 Tressel renders once per run with each curve shape of --shapes (render.curve_shape:
-round tubes, flat ray-facing ribbons), one after the other. Prints the render times
+round tubes, flat ray-facing ribbons, linear cones), one after the other. Prints the render times
 (median of --runs), the processes' peak memory, the ratios to Mitsuba's, and writes the
 first shape's image and Mitsuba's side by side. Asserts nothing: a tool for people.
 """
@@ -166,9 +166,9 @@ def main():
     p.add_argument("--tressel", required=True)
     p.add_argument("--scene", default=None, help="default: scenes/short_hair_scanned.json")
     p.add_argument("--runs", type=int, default=3)
-    p.add_argument("--shapes", default="round,flat",
+    p.add_argument("--shapes", default="round,flat,linear",
                    help="Tressel's render.curve_shape values to time, comma-separated "
-                   "(default round,flat; the picture shows the first)")
+                   "(default round,flat,linear; the picture shows the first)")
     p.add_argument("--width", type=int, default=None, help="default: the scene's")
     p.add_argument("--height", type=int, default=None, help="default: the scene's")
     p.add_argument("--spp", type=int, default=None, help="default: the scene's")
@@ -196,8 +196,8 @@ def main():
     defaults = json.loads(re.sub(r"^\s*//.*$", "", d, flags=re.M))
     light = first_shadowed_light({"lights": sc.get("lights", defaults["lights"])})
     shapes = [s for s in a.shapes.split(",") if s]
-    if not shapes or any(s not in ("round", "flat") for s in shapes):
-        raise SystemExit(f"peer-bench: --shapes: a comma-separated list of round, flat "
+    if not shapes or any(s not in ("round", "flat", "linear") for s in shapes):
+        raise SystemExit(f"peer-bench: --shapes: a comma-separated list of round, flat, linear "
                          f"(got {a.shapes!r})")
     t = tressel_scene(a, sc, os.path.dirname(scene_path), work, light)
     scene_files = {}

@@ -1,6 +1,8 @@
 #include "accel/accel.h"
 
 #include <embree3/rtcore.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <atomic>
@@ -372,6 +374,7 @@ constexpr int kFlatTessellation = 8;  ///< linear ribbon pieces per flat curve p
 struct ShadowContext {
   RTCIntersectContext ctx;
   const CurveSet* curves;
+  const uint32_t* line_piece = nullptr;  ///< linear curves: per cone, its curve piece
   float min_transmittance;
   float running;  // product so far, only for the early-out decision
   int count = 0;
@@ -397,6 +400,7 @@ void shadow_filter(const RTCFilterFunctionNArguments* args) {
   auto* sc = reinterpret_cast<ShadowContext*>(args->context);
   if (!sc->curves) return;  // plain occlusion query: accept
   uint32_t prim = RTCHitN_primID(args->hit, args->N, 0);
+  if (sc->line_piece) prim = sc->line_piece[prim];
   uint32_t hair = sc->curves->segment_hair[prim];
   if (!sc->seen(hair)) {
     sc->add(hair);
@@ -406,7 +410,79 @@ void shadow_filter(const RTCFilterFunctionNArguments* args) {
   args->valid[0] = 0;                               // reject and keep looking
 }
 
+/// The cones a linear curve piece (control points c, radius in w) needs so that their
+/// axis stays within `tolerance` pixels of it (1 to 16; `fixed` > 0: that many), and
+/// the bound they reach, in radii and in pixels. A chord of a cubic over a parameter
+/// stretch h strays from it by at most h^2 / 8 times its second derivative, which is
+/// at most 6 times the larger second difference of its control points; a pixel is
+/// measured where the piece comes nearest the eye.
+struct Cones {
+  int n;
+  float radii, pixels;
+};
+Cones cones_for(const Vec4* c, const RenderScene::Options& o) {
+  const Vec3 d0 = Vec3(c[0]) - 2.0f * Vec3(c[1]) + Vec3(c[2]);
+  const Vec3 d1 = Vec3(c[1]) - 2.0f * Vec3(c[2]) + Vec3(c[3]);
+  const float bend = 0.75f * std::max(glm::length(d0), glm::length(d1));
+  float near = INFINITY;
+  for (int k = 0; k < 4; ++k) near = std::min(near, glm::length(Vec3(c[k]) - o.eye));
+  const float pixel = std::max(near * o.pixel_slope, 1e-12f);
+  const float r = std::max(0.5f * (c[0].w + c[3].w), 1e-12f);
+  int n = o.linear_pieces;
+  if (n <= 0)
+    n = int(std::clamp(std::ceil(std::sqrt(bend / (o.linear_tolerance * pixel))), 1.0f, 16.0f));
+  const float e = bend / (float(n) * float(n));
+  return {n, e / r, e / pixel};
+}
+
 }  // namespace
+
+void RenderScene::make_lines(const CurveSet& hair) {
+  // Each piece's cones are counted, a prefix sum places them; hair h's vertices start
+  // at h plus its first cone (one vertex more than cones per hair), so that every
+  // piece writes its own slots in parallel and the arrays are the same on any thread
+  // count. A cone's piece is the curve piece it stands for.
+  const size_t pieces = hair.segment_first.size();
+  std::vector<size_t> first(pieces + 1, 0);
+  std::vector<float> radii(pieces), pixels(pieces);
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, pieces, 4096), [&](const auto& range) {
+    for (size_t p = range.begin(); p != range.end(); ++p) {
+      const Cones k = cones_for(&hair.control[hair.segment_first[p]], options_);
+      first[p + 1] = size_t(k.n);
+      radii[p] = k.radii, pixels[p] = k.pixels;
+    }
+  });
+  for (size_t p = 0; p < pieces; ++p) first[p + 1] += first[p];
+  linear_error_ = pieces ? *std::max_element(radii.begin(), radii.end()) : 0;
+  linear_error_px_ = pieces ? *std::max_element(pixels.begin(), pixels.end()) : 0;
+  const size_t cones = first[pieces];
+  if (cones + hair.hairs() > size_t(UINT32_MAX))
+    throw InputError("hair: " + std::to_string(cones) +
+                     " linear pieces, more than Embree's 32-bit indices hold (lower "
+                     "render.curve_tolerance's precision or the hair count)");
+  line_vertices_.resize(cones + hair.hairs());
+  line_first_.resize(cones);
+  line_piece_.resize(cones);
+  line_where_.resize(cones);
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, pieces, 4096), [&](const auto& range) {
+    for (size_t p = range.begin(); p != range.end(); ++p) {
+      const uint32_t h = hair.segment_hair[p];
+      const bool last = p + 1 == pieces || hair.segment_hair[p + 1] != h;
+      const Vec4* c = &hair.control[hair.segment_first[p]];
+      const size_t n = first[p + 1] - first[p], l0 = first[p];
+      for (size_t k = 0; k <= n; ++k) {
+        if (k == n && !last) break;  // the next piece's first vertex
+        const float t = float(k) / float(n), s = 1 - t;
+        line_vertices_[l0 + k + h] =
+            s * s * s * c[0] + 3 * s * s * t * c[1] + 3 * s * t * t * c[2] + t * t * t * c[3];
+        if (k == n) break;
+        line_first_[l0 + k] = uint32_t(l0 + k + h);
+        line_piece_[l0 + k] = uint32_t(p);
+        line_where_[l0 + k] = uint8_t(k << 4 | (n - 1));
+      }
+    }
+  });
+}
 
 RenderScene::RenderScene(Device& device, const TriMesh* head, const CurveSet* hair,
                          const Options& options)
@@ -419,8 +495,8 @@ RenderScene::RenderScene(Device& device, const TriMesh* head, const CurveSet* ha
   RTCDevice dev = static_cast<RTCDevice>(device.handle());
   RTCScene s = rtcNewScene(dev);
   rtcSetSceneBuildQuality(s, RTC_BUILD_QUALITY_MEDIUM);
-  compact_ =
-      hair && !hair->segment_first.empty() && hair->segment_first.size() >= options.compact_pieces;
+  compact_ = hair && !options.linear_curves && !hair->segment_first.empty() &&
+             hair->segment_first.size() >= options.compact_pieces;
   if (compact_) rtcSetSceneFlags(s, RTC_SCENE_FLAG_COMPACT);
   scene_ = s;
   if (head && !head->triangles.empty()) {
@@ -428,7 +504,21 @@ RenderScene::RenderScene(Device& device, const TriMesh* head, const CurveSet* ha
     rtcAttachGeometryByID(s, g, 0);
     rtcReleaseGeometry(g);
   }
-  if (hair && !hair->segment_first.empty()) {
+  if (hair && !hair->segment_first.empty() && options.linear_curves) {
+    // Cone linear curves (no end caps): faster to intersect than round linear ones
+    // (render 10% less on the default scene), and within the tolerance a joint's gap
+    // on the outside of a bend is a sliver of the fibre.
+    make_lines(*hair);
+    RTCGeometry g = rtcNewGeometry(dev, RTC_GEOMETRY_TYPE_CONE_LINEAR_CURVE);
+    rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT4,
+                               line_vertices_.data(), 0, sizeof(Vec4), line_vertices_.size());
+    rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT, line_first_.data(), 0,
+                               sizeof(uint32_t), line_first_.size());
+    if (options.transmittance_filter) rtcSetGeometryOccludedFilterFunction(g, shadow_filter);
+    rtcCommitGeometry(g);
+    rtcAttachGeometryByID(s, g, 1);
+    rtcReleaseGeometry(g);
+  } else if (hair && !hair->segment_first.empty()) {
     RTCGeometry g = rtcNewGeometry(dev, options.flat_curves ? RTC_GEOMETRY_TYPE_FLAT_BEZIER_CURVE
                                                             : RTC_GEOMETRY_TYPE_ROUND_BEZIER_CURVE);
     rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT4,
@@ -456,7 +546,9 @@ RenderScene::~RenderScene() {
 
 std::optional<Hit> RenderScene::intersect(const Vec3& o, const Vec3& d, float tnear,
                                           float tfar) const {
-  return closest_hit(scene_, o, d, tnear, tfar);
+  std::optional<Hit> h = closest_hit(scene_, o, d, tnear, tfar);
+  if (h) to_piece(*h);
+  return h;
 }
 
 void RenderScene::intersect_packet(const Vec3& o, const Vec3* d, int count,
@@ -494,6 +586,7 @@ void RenderScene::intersect_packet(const Vec3& o, const Vec3* d, int count,
     h.u = rh.hit.u[i];
     h.v = rh.hit.v[i];
     h.ng = Vec3(rh.hit.Ng_x[i], rh.hit.Ng_y[i], rh.hit.Ng_z[i]);
+    to_piece(h);
     hit[i] = h;
   }
 }
@@ -503,6 +596,7 @@ float RenderScene::transmittance(const Vec3& o, const Vec3& d, float tnear, floa
   ShadowContext sc;
   rtcInitIntersectContext(&sc.ctx);
   sc.curves = options_.transmittance_filter ? hair_ : nullptr;
+  if (!line_piece_.empty()) sc.line_piece = line_piece_.data();
   sc.min_transmittance = options_.min_transmittance;
   sc.running = 1.0f;
   if (skip_hair != UINT32_MAX) sc.add(skip_hair);

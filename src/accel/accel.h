@@ -136,6 +136,18 @@ class RenderScene {
     /// Hit::ng along the tangent) where a tube's lies on its surface. Faster to
     /// intersect (render.curve_shape "flat"; docs/PERFORMANCE.md).
     bool flat_curves = false;
+    /// The curves as Embree's cone linear curves (render.curve_shape "linear"): each
+    /// curve piece (render::make_curve_set cuts one a segment for them) drawn as round
+    /// cones through points of the exact Bézier, `linear_pieces` of them, or 0: as many
+    /// as keep every cone's axis within `linear_tolerance` pixels of the curve, 1 to 16;
+    /// a pixel at distance d from `eye` is d times `pixel_slope` wide. Hits are reported
+    /// on the curve piece (Hit::prim) at its parameter (Hit::u), so shading reads the
+    /// exact curve's tangent.
+    bool linear_curves = false;
+    int linear_pieces = 0;
+    float linear_tolerance = 0.25f;
+    Vec3 eye{0};
+    float pixel_slope = 1e-3f;
   };
   RenderScene(Device& device, const TriMesh* head, const CurveSet* hair, const Options& options);
   ~RenderScene();
@@ -156,6 +168,13 @@ class RenderScene {
   bool occluded(const Vec3& org, const Vec3& dir, float tnear, float tfar) const;
   /// Whether the curves are flat ribbons (Options::flat_curves).
   bool flat_curves() const { return options_.flat_curves; }
+  /// Linear curves (Options::linear_curves): how many cones, and the farthest any
+  /// cone's axis strays from its curve (a bound: 3/4 of the piece's largest second
+  /// difference over the cones' count squared), in fibre radii and in pixels. 0
+  /// otherwise.
+  size_t linear_pieces() const { return line_first_.size(); }
+  float linear_error() const { return linear_error_; }
+  float linear_error_pixels() const { return linear_error_px_; }
 
   double build_seconds() const { return build_seconds_; }
   /// Whether the curves were built as Embree's compact BVH (Options::compact_pieces).
@@ -169,6 +188,20 @@ class RenderScene {
   void* scene_ = nullptr;
   double build_seconds_ = 0;
   bool compact_ = false;
+  // Linear curves: per cone, its first vertex and its piece; per cone, its index in the
+  // piece << 4 | the piece's cones - 1.
+  std::vector<Vec4> line_vertices_;
+  std::vector<uint32_t> line_first_, line_piece_;
+  std::vector<uint8_t> line_where_;
+  float linear_error_ = 0, linear_error_px_ = 0;
+  void make_lines(const CurveSet& hair);
+  /// A cone's hit made its curve piece's (prim and u).
+  void to_piece(Hit& h) const {
+    if (line_piece_.empty() || h.geom != 1) return;
+    const uint32_t l = h.prim, w = line_where_[l];
+    h.prim = line_piece_[l];
+    h.u = (float(w >> 4) + h.u) / float((w & 15u) + 1);
+  }
 };
 
 /// A ray's stretch [t0, t1] through one texel's bounding box.

@@ -80,10 +80,23 @@ std::vector<std::string> render_channels(const scene::Scene& sc) {
   return ch;
 }
 
-accel::RenderScene::Options render_scene_options(const scene::RenderSettings& settings) {
+accel::RenderScene::Options render_scene_options(const scene::Scene& sc) {
+  const scene::RenderSettings& settings = sc.render;
   accel::RenderScene::Options o;
   o.flat_curves = settings.curve_shape == scene::CurveShape::flat;
+  o.linear_curves = settings.curve_shape == scene::CurveShape::linear;
+  o.linear_pieces = settings.curve_splits;
+  o.linear_tolerance = settings.curve_tolerance;
+  o.eye = sc.camera.position;
+  o.pixel_slope = 2 * std::tan(radians(sc.camera.fov_y) * 0.5f) / float(settings.height);
   return o;
+}
+
+accel::CurveSet make_curve_set(const hair::Strands& strands, float opacity,
+                               const scene::RenderSettings& settings) {
+  const bool linear = settings.curve_shape == scene::CurveShape::linear;
+  return make_curve_set(strands, opacity, linear ? 1 : settings.curve_splits,
+                        settings.curve_shape == scene::CurveShape::flat);
 }
 
 int auto_curve_splits(size_t segments) {
@@ -321,7 +334,9 @@ struct Shader {
   Vec3 exit_point(const accel::Hit& h, const Vec3& T, const Vec3& wi) const {
     const Vec4 c = centre(h);
     const float sin_t = std::max(0.05f, std::sqrt(std::max(0.0f, 1 - sqr(glm::dot(wi, T)))));
-    return Vec3(c) + wi * (1.02f * c.w / sin_t + 1e-5f * (1 + glm::length(Vec3(c))));
+    // Linear curves: the cone's axis may lie that many radii off the curve's centre.
+    const float clear = 1.02f + in.accel->linear_error();
+    return Vec3(c) + wi * (clear * c.w / sin_t + 1e-5f * (1 + glm::length(Vec3(c))));
   }
   static float sqr(float x) { return x * x; }
 

@@ -49,8 +49,15 @@ int auto_segment_splits(const Vec3* p, float radius, int splits);
 /// auto_curve_splits(segments) pieces, or for `flat` ribbons auto_segment_splits of it.
 accel::CurveSet make_curve_set(const hair::Strands& strands, float opacity, int splits,
                                bool flat = false);
-/// The render scene's options that the scene's settings choose (render.curve_shape).
-accel::RenderScene::Options render_scene_options(const scene::RenderSettings& settings);
+/// The render scene's options that the scene chooses (render.curve_shape, and for
+/// linear curves render.curve_splits, render.curve_tolerance and the camera: the
+/// tolerance is in pixels of the full frame at each piece's distance from the eye).
+accel::RenderScene::Options render_scene_options(const scene::Scene& sc);
+/// The strands' curve set for the settings: make_curve_set with render.curve_splits, or
+/// for linear curves one exact piece a segment (the cones are cut from it by
+/// accel::RenderScene, render.curve_splits of them or as the tolerance asks).
+accel::CurveSet make_curve_set(const hair::Strands& strands, float opacity,
+                               const scene::RenderSettings& settings);
 
 struct RenderStats {
   double seconds = 0;

@@ -26,7 +26,7 @@ const std::vector<std::string>& shadow_method_names() {
 }
 
 const std::vector<std::string>& curve_shape_names() {
-  static const std::vector<std::string> names{"round", "flat"};
+  static const std::vector<std::string> names{"round", "flat", "linear"};
   return names;
 }
 
@@ -216,6 +216,7 @@ const std::string& default_scene_json() {
     "exposure": 1.0,
     "curve_splits": "auto",
     "curve_shape": "round",
+    "curve_tolerance": 0.25,
     "bounces": 0,
     "texel": { "tolerance": 0.1, "tip_tolerance": 0.03, "root_tolerance": 0.01,
                "density_resolution": 8, "steps": 4, "light_samples": 3, "light_samples_along": 3 }
@@ -582,6 +583,7 @@ void read_render(ReadContext& ctx, const json* j, RenderSettings& s) {
     }
   }
   r.enumeration("curve_shape", s.curve_shape, curve_shape_names());
+  r.number("curve_tolerance", s.curve_tolerance, 0.01f, 16.0f);
   r.integer("bounces", s.bounces, 0, 64);
   if (const json* b = r.take("pixel_bounds")) {
     // [x0, x1, y0, y1], half-open pixel ranges; checked against the size in validate.

@@ -137,8 +137,11 @@ const std::vector<std::string>& shadow_method_names();
 /// default), or "flat" ribbons that face each ray (pbrt-v4's hair curves): the
 /// same Bézier centre line and width as seen along the ray, intersected by a
 /// cheaper test; the silhouettes agree, the hit lies in the ribbon instead of on
-/// the tube's near side (docs/SHADING.md).
-enum class CurveShape { round, flat };
+/// the tube's near side (docs/SHADING.md); or "linear": round cones through points
+/// of the exact curve, each segment cut into as many as keep every cone's axis within
+/// render.curve_tolerance pixels of the Bézier (Embree's cone linear curves: the
+/// same fibres to within that, traced about twice as fast; docs/PERFORMANCE.md).
+enum class CurveShape { round, flat, linear };
 const std::vector<std::string>& curve_shape_names();
 
 /// The texel renderer's discretization and march.
@@ -179,6 +182,9 @@ struct RenderSettings {
   /// chosen from the segment count (render::auto_curve_splits).
   int curve_splits = 0;
   CurveShape curve_shape = CurveShape::round;
+  /// curve_shape "linear" with curve_splits "auto": how far (in pixels of the frame, at
+  /// the segment's distance from the eye) the cones' axes may stray from the exact curve.
+  float curve_tolerance = 0.25f;
   /// Strands with the chiang model: path-traced bounces through the hair after the
   /// direct lighting (importance-sampled, Russian roulette); 0 = direct only.
   int bounces = 0;

@@ -244,16 +244,16 @@ void render_strands(const scene::Scene& sc, const scene::Model& model, accel::De
   if (texel_shadows) need_volumes(sc, model, "/render/shadows: \"texels\"");
   const int64_t embree_before = device.memory_bytes();
   accel::CurveSet curves =
-      render::make_curve_set(model.strands, sc.material.hair.opacity, sc.render.curve_splits,
-                             sc.render.curve_shape == scene::CurveShape::flat);
+      render::make_curve_set(model.strands, sc.material.hair.opacity, sc.render);
   check_cancel(cancel);
-  accel::RenderScene scene(device, &model.head, &curves, render::render_scene_options(sc.render));
+  accel::RenderScene scene(device, &model.head, &curves, render::render_scene_options(sc));
   check_cancel(cancel);
   std::unique_ptr<TexelStack> stack;
   if (texel_shadows)
     stack = std::make_unique<TexelStack>(sc, model, device, progress, false, cancel);
   r.geometry_bytes = size_t(std::max<int64_t>(0, device.memory_bytes() - embree_before)) +
                      curves.control.size() * sizeof(Vec4) +
+                     scene.linear_pieces() * (sizeof(Vec4) + 2 * sizeof(uint32_t) + 1) +
                      curves.segment_first.size() * 3 * sizeof(uint32_t) +
                      curves.hairs() * (sizeof(float) + sizeof(Vec3)) + (stack ? stack->bytes() : 0);
   render::RenderStats rs;
@@ -277,16 +277,26 @@ void render_strands(const scene::Scene& sc, const scene::Model& model, accel::De
     r.image.attributes.push_back({"tressel/group_ids", group_table(model)});
   if (crypto) add_cryptomatte_metadata(model, r.image);
   ray_stats(r, rs);
-  r.stats.push_back(
-      {"curve segments",
-       sc.render.curve_splits > 0
-           ? format("%zu (%zu in the BVH: %d pieces each)", model.strands.segments(),
-                    curves.segment_first.size(), curves.splits)
-           : format("%zu (%zu in the BVH: %d pieces each%s; render.curve_splits auto)",
-                    model.strands.segments(), curves.segment_first.size(), curves.splits,
-                    scene.flat_curves() ? ", 1 if straight" : "")});
-  r.stats.push_back(
-      {"curve shape", scene.flat_curves() ? "flat (ribbons facing the ray)" : "round (tubes)"});
+  const size_t cones = scene.linear_pieces();
+  const bool auto_splits = sc.render.curve_splits <= 0;
+  if (sc.render.curve_shape == scene::CurveShape::linear)
+    r.stats.push_back(
+        {"curve segments",
+         format("%zu (%zu cones in the BVH: %.2f a segment, within %.3g pixels (%.3g fibre "
+                "radii) of the exact curves%s)",
+                model.strands.segments(), cones,
+                double(cones) / double(std::max<size_t>(1, curves.segment_first.size())),
+                double(scene.linear_error_pixels()), double(scene.linear_error()),
+                auto_splits ? "; render.curve_tolerance" : "; render.curve_splits")});
+  else
+    r.stats.push_back({"curve segments",
+                       format("%zu (%zu in the BVH: %d pieces each%s%s)", model.strands.segments(),
+                              curves.segment_first.size(), curves.splits,
+                              auto_splits && scene.flat_curves() ? ", 1 if straight" : "",
+                              auto_splits ? "; render.curve_splits auto" : "")});
+  r.stats.push_back({"curve shape", scene.flat_curves() ? "flat (ribbons facing the ray)"
+                                    : cones > 0         ? "linear (cones through the exact curves)"
+                                                        : "round (tubes)"});
   r.stats.push_back(
       {"BVH build", format("%.3f s%s", scene.build_seconds(),
                            scene.compact() ? " (compact: a million pieces or more)" : "")});

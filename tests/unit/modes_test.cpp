@@ -72,7 +72,8 @@ double worst_tile(const Image& a, const Image& b, const std::string& name, int T
 // does not (the renderers differ by about that much in places), so this test guards
 // the coarse look, and the golden images guard the colour.
 TEST(Modes, CurveShapeFromTheSceneFileReachesTheStrandRenderer) {
-  // render.curve_shape: "round" unless the scene says "flat"; the stats say which ran.
+  // render.curve_shape: "round" unless the scene says "flat" or "linear"; the stats say
+  // which ran.
   auto shape_stat = [](const scene::Scene& sc) {
     accel::Device device;
     scene::Model m = scene::build_model(sc, device);
@@ -87,10 +88,18 @@ TEST(Modes, CurveShapeFromTheSceneFileReachesTheStrandRenderer) {
       R"({ "render": { "width": 16, "height": 16, "spp": 1, "curve_shape": "flat" },
            "hair": { "count": 2000 } })",
       "flat.json");
+  scene::Scene linear = scene::parse_scene(
+      R"({ "render": { "width": 16, "height": 16, "spp": 1, "curve_shape": "linear",
+                       "curve_tolerance": 0.5 },
+           "hair": { "count": 2000 } })",
+      "linear.json");
   EXPECT_EQ(round.render.curve_shape, scene::CurveShape::round);
   EXPECT_EQ(flat.render.curve_shape, scene::CurveShape::flat);
+  EXPECT_EQ(linear.render.curve_shape, scene::CurveShape::linear);
+  EXPECT_EQ(linear.render.curve_tolerance, 0.5f);
   EXPECT_EQ(shape_stat(round).rfind("round", 0), 0u) << shape_stat(round);
   EXPECT_EQ(shape_stat(flat).rfind("flat", 0), 0u) << shape_stat(flat);
+  EXPECT_EQ(shape_stat(linear).rfind("linear", 0), 0u) << shape_stat(linear);
 }
 
 TEST(Modes, TexelsMatchStrandsAfterBlur) {

@@ -391,6 +391,75 @@ TEST(Render, FlatRibbonsDrawTheRoundTubesPicture) {
   EXPECT_LT(worst_tile, 0.01);
 }
 
+TEST(Render, LinearCurvesDrawTheRoundTubesPicture) {
+  // render.curve_shape "linear": cones through points of the exact curves, as many a
+  // segment as keep their axes within render.curve_tolerance pixels (0.25) of the curve.
+  // The same fibres to within a quarter of a pixel, so the same picture; single samples
+  // differ (a fibre moves by up to that much). On the default style at 96 x 96, 16 spp,
+  // measured: 3.25 cones a segment, within 0.25 pixels; coverage 0.9967 and mean RGB
+  // 0.9998 of the tubes', the worst 16 x 16 tile's mean RGB 0.0022 apart. Asserted as
+  // for flat ribbons: the coverage and mean RGB within 0.5%, every tile within 0.01.
+  DefaultCurves d(scene::default_scene().hair.count, 96, 16);
+  scene::Scene sc = d.sc;
+  const scene::Model& m = d.m;
+  accel::Device& device = d.device;
+  sc.render.curve_shape = scene::CurveShape::linear;
+  const accel::CurveSet cs_lin =
+      render::make_curve_set(m.strands, sc.material.hair.opacity, sc.render);
+  EXPECT_EQ(cs_lin.segment_first.size(), m.strands.segments());  // one exact piece a segment
+  accel::RenderScene a(device, &m.head, &d.cs, {}),
+      b(device, &m.head, &cs_lin, render::render_scene_options(sc));
+  EXPECT_EQ(a.linear_pieces(), 0u);
+  EXPECT_GT(b.linear_pieces(), cs_lin.segment_first.size());
+  EXPECT_LE(b.linear_error_pixels(), 0.25f * 1.0001f);
+  const Image ia = render::render({&d.sc, &m.head, &d.cs, &a}, nullptr, false),
+              ib = render::render({&sc, &m.head, &cs_lin, &b}, nullptr, false);
+  double cov_a = 0, cov_b = 0, rgb_a = 0, rgb_b = 0, worst_tile = 0;
+  for (int ty = 0; ty < 96; ty += 16)
+    for (int tx = 0; tx < 96; tx += 16) {
+      double ta = 0, tb = 0;
+      for (int y = ty; y < ty + 16; ++y)
+        for (int x = tx; x < tx + 16; ++x) {
+          cov_a += ia.pixel(x, y)[5], cov_b += ib.pixel(x, y)[5];
+          for (int c = 0; c < 3; ++c) ta += ia.pixel(x, y)[c], tb += ib.pixel(x, y)[c];
+        }
+      rgb_a += ta, rgb_b += tb;
+      worst_tile = std::max(worst_tile, std::fabs(ta - tb) / (3 * 16 * 16));
+    }
+  std::printf(
+      "linear / round: %.2f cones a segment, within %.3f pixels; coverage %.5f, mean RGB %.5f, "
+      "worst 16 x 16 tile %.5f apart\n",
+      double(b.linear_pieces()) / double(cs_lin.segment_first.size()),
+      double(b.linear_error_pixels()), cov_b / cov_a, rgb_b / rgb_a, worst_tile);
+  EXPECT_GT(cov_a, 0.05 * 96 * 96);  // the hair is there
+  EXPECT_NEAR(cov_b / cov_a, 1.0, 0.005);
+  EXPECT_NEAR(rgb_b / rgb_a, 1.0, 0.005);
+  EXPECT_LT(worst_tile, 0.01);
+}
+
+TEST(Render, LinearCurvesAreTheSameOnAnyThreadCount) {
+  // The cones are cut in parallel into slots fixed by each piece's count.
+  scene::Scene sc = scene::default_scene();
+  sc.hair.count = 12000;
+  sc.render.width = sc.render.height = 64;
+  sc.render.spp = 4;
+  sc.render.curve_shape = scene::CurveShape::linear;
+  std::vector<Image> images;
+  for (int threads : {1, 2}) {
+    sc.render.threads = threads;
+    accel::Device device(threads);
+    scene::Model m = scene::build_model(sc, device);
+    accel::CurveSet cs = render::make_curve_set(m.strands, sc.material.hair.opacity, sc.render);
+    accel::RenderScene rs(device, &m.head, &cs, render::render_scene_options(sc));
+    ASSERT_GT(rs.linear_pieces(), cs.segment_first.size());
+    images.push_back(render::render({&sc, &m.head, &cs, &rs}, nullptr, false));
+  }
+  ASSERT_EQ(images[0].data.size(), images[1].data.size());
+  EXPECT_EQ(std::memcmp(images[0].data.data(), images[1].data.data(),
+                        images[0].data.size() * sizeof(float)),
+            0);
+}
+
 TEST(Render, IdenticalPixelsOnAnyThreadCount) {
   scene::Scene sc = scene::default_scene();
   sc.hair.count = 12000;

@@ -80,6 +80,7 @@ std::map<std::string, json> struct_defaults() {
       {"/render/curve_splits",
        s.render.curve_splits > 0 ? json(s.render.curve_splits) : json("auto")},
       {"/render/curve_shape", scene::curve_shape_names()[size_t(s.render.curve_shape)]},
+      {"/render/curve_tolerance", s.render.curve_tolerance},
       {"/render/bounces", s.render.bounces},
       {"/render/texel/tolerance", s.render.texel.tolerance},
       {"/render/texel/tip_tolerance", s.render.texel.tip_tolerance},

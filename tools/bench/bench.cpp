@@ -30,10 +30,8 @@ int main(int argc, char** argv) {
     auto t0 = std::chrono::steady_clock::now();
     scene::Model m = scene::build_model(sc, device);
     model_s.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-    accel::CurveSet curves =
-        render::make_curve_set(m.strands, sc.material.hair.opacity, sc.render.curve_splits,
-                               sc.render.curve_shape == scene::CurveShape::flat);
-    accel::RenderScene full(device, &m.head, &curves, render::render_scene_options(sc.render));
+    accel::CurveSet curves = render::make_curve_set(m.strands, sc.material.hair.opacity, sc.render);
+    accel::RenderScene full(device, &m.head, &curves, render::render_scene_options(sc));
     build_s.push_back(full.build_seconds());
     render::RenderStats st;
     render::render({&sc, &m.head, &curves, &full}, &st, false);
@@ -41,7 +39,7 @@ int main(int argc, char** argv) {
     const double samples = double(size) * size * spp;
     render_rate.push_back(samples / st.seconds);
 
-    accel::RenderScene::Options bare_opt = render::render_scene_options(sc.render);
+    accel::RenderScene::Options bare_opt = render::render_scene_options(sc);
     bare_opt.transmittance_filter = false;
     accel::RenderScene bare(device, &m.head, &curves, bare_opt);
     bare_build_s.push_back(bare.build_seconds());

@@ -174,10 +174,9 @@ struct Probe {
         render::TexelInput{&sc, &model.head, &texels, head.get(), texel_scene.get(), nullptr, false,
                            nullptr},
         false);
-    curves = render::make_curve_set(model.strands, sc.material.hair.opacity, sc.render.curve_splits,
-                                    sc.render.curve_shape == scene::CurveShape::flat);
+    curves = render::make_curve_set(model.strands, sc.material.hair.opacity, sc.render);
     strands = std::make_unique<accel::RenderScene>(device, &model.head, &curves,
-                                                   render::render_scene_options(sc.render));
+                                                   render::render_scene_options(sc));
     camera = std::make_unique<render::PinholeCamera>(sc.camera, size, size);
     L = glm::normalize(light->direction);
     opacity = sc.material.hair.opacity;

@@ -411,7 +411,7 @@ void shadow_filter(const RTCFilterFunctionNArguments* args) {
 }
 
 /// The cones a linear curve piece (control points c, radius in w) needs so that their
-/// axis stays within `tolerance` pixels of it (1 to 16; `fixed` > 0: that many), and
+/// axis stays within `tolerance` pixels of it (1 to 64; `fixed` > 0: that many), and
 /// the bound they reach, in radii and in pixels. A chord of a cubic over a parameter
 /// stretch h strays from it by at most h^2 / 8 times its second derivative, which is
 /// at most 6 times the larger second difference of its control points; a pixel is
@@ -430,7 +430,7 @@ Cones cones_for(const Vec4* c, const RenderScene::Options& o) {
   const float r = std::max(0.5f * (c[0].w + c[3].w), 1e-12f);
   int n = o.linear_pieces;
   if (n <= 0)
-    n = int(std::clamp(std::ceil(std::sqrt(bend / (o.linear_tolerance * pixel))), 1.0f, 16.0f));
+    n = int(std::clamp(std::ceil(std::sqrt(bend / (o.linear_tolerance * pixel))), 1.0f, 64.0f));
   const float e = bend / (float(n) * float(n));
   return {n, e / r, e / pixel};
 }
@@ -478,7 +478,7 @@ void RenderScene::make_lines(const CurveSet& hair) {
         if (k == n) break;
         line_first_[l0 + k] = uint32_t(l0 + k + h);
         line_piece_[l0 + k] = uint32_t(p);
-        line_where_[l0 + k] = uint8_t(k << 4 | (n - 1));
+        line_where_[l0 + k] = uint16_t(k << 8 | (n - 1));
       }
     }
   });

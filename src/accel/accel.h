@@ -139,7 +139,7 @@ class RenderScene {
     /// The curves as Embree's cone linear curves (render.curve_shape "linear"): each
     /// curve piece (render::make_curve_set cuts one a segment for them) drawn as round
     /// cones through points of the exact Bézier, `linear_pieces` of them, or 0: as many
-    /// as keep every cone's axis within `linear_tolerance` pixels of the curve, 1 to 16;
+    /// as keep every cone's axis within `linear_tolerance` pixels of the curve, 1 to 64;
     /// a pixel at distance d from `eye` is d times `pixel_slope` wide. Hits are reported
     /// on the curve piece (Hit::prim) at its parameter (Hit::u), so shading reads the
     /// exact curve's tangent.
@@ -189,10 +189,10 @@ class RenderScene {
   double build_seconds_ = 0;
   bool compact_ = false;
   // Linear curves: per cone, its first vertex and its piece; per cone, its index in the
-  // piece << 4 | the piece's cones - 1.
+  // piece << 8 | the piece's cones - 1.
   std::vector<Vec4> line_vertices_;
   std::vector<uint32_t> line_first_, line_piece_;
-  std::vector<uint8_t> line_where_;
+  std::vector<uint16_t> line_where_;
   float linear_error_ = 0, linear_error_px_ = 0;
   void make_lines(const CurveSet& hair);
   /// A cone's hit made its curve piece's (prim and u).
@@ -200,7 +200,7 @@ class RenderScene {
     if (line_piece_.empty() || h.geom != 1) return;
     const uint32_t l = h.prim, w = line_where_[l];
     h.prim = line_piece_[l];
-    h.u = (float(w >> 4) + h.u) / float((w & 15u) + 1);
+    h.u = (float(w >> 8) + h.u) / float((w & 255u) + 1);
   }
 };
 

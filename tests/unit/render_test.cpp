@@ -347,6 +347,27 @@ TEST(Render, CompactCurveBvhDrawsTheSameImage) {
   EXPECT_LT(std::sqrt(sq / (3.0 * ia.width * ia.height)), 1e-3);
 }
 
+/// Two renders of one frame (a the reference): b's coverage and mean RGB over a's, and
+/// the largest mean |RGB| difference over 16 x 16 tiles; a's coverage in pixels.
+struct TileAgreement {
+  double coverage = 0, rgb = 0, worst_tile = 0, covered_pixels = 0;
+};
+TileAgreement tile_agreement(const Image& ia, const Image& ib) {
+  double cov_a = 0, cov_b = 0, rgb_a = 0, rgb_b = 0, worst_tile = 0;
+  for (int ty = 0; ty + 16 <= ia.height; ty += 16)
+    for (int tx = 0; tx + 16 <= ia.width; tx += 16) {
+      double ta = 0, tb = 0;
+      for (int y = ty; y < ty + 16; ++y)
+        for (int x = tx; x < tx + 16; ++x) {
+          cov_a += ia.pixel(x, y)[5], cov_b += ib.pixel(x, y)[5];
+          for (int c = 0; c < 3; ++c) ta += ia.pixel(x, y)[c], tb += ib.pixel(x, y)[c];
+        }
+      rgb_a += ta, rgb_b += tb;
+      worst_tile = std::max(worst_tile, std::fabs(ta - tb) / (3 * 16 * 16));
+    }
+  return {cov_b / cov_a, rgb_b / rgb_a, worst_tile, cov_a};
+}
+
 TEST(Render, FlatRibbonsDrawTheRoundTubesPicture) {
   // render.curve_shape "flat": ray-facing ribbons of the tubes' width have the tubes'
   // silhouettes, and a shadow ray crosses the same fibres. Single samples still differ
@@ -371,24 +392,13 @@ TEST(Render, FlatRibbonsDrawTheRoundTubesPicture) {
   EXPECT_TRUE(b.flat_curves());
   const Image ia = render::render({&sc, &m.head, &cs, &a}, nullptr, false),
               ib = render::render({&sc, &m.head, &cs_flat, &b}, nullptr, false);
-  double cov_a = 0, cov_b = 0, rgb_a = 0, rgb_b = 0, worst_tile = 0;
-  for (int ty = 0; ty < 96; ty += 16)
-    for (int tx = 0; tx < 96; tx += 16) {
-      double ta = 0, tb = 0;
-      for (int y = ty; y < ty + 16; ++y)
-        for (int x = tx; x < tx + 16; ++x) {
-          cov_a += ia.pixel(x, y)[5], cov_b += ib.pixel(x, y)[5];
-          for (int c = 0; c < 3; ++c) ta += ia.pixel(x, y)[c], tb += ib.pixel(x, y)[c];
-        }
-      rgb_a += ta, rgb_b += tb;
-      worst_tile = std::max(worst_tile, std::fabs(ta - tb) / (3 * 16 * 16));
-    }
+  const TileAgreement t = tile_agreement(ia, ib);
   std::printf("flat / round: coverage %.5f, mean RGB %.5f, worst 16 x 16 tile %.5f apart\n",
-              cov_b / cov_a, rgb_b / rgb_a, worst_tile);
-  EXPECT_GT(cov_a, 0.05 * 96 * 96);  // the hair is there
-  EXPECT_NEAR(cov_b / cov_a, 1.0, 0.005);
-  EXPECT_NEAR(rgb_b / rgb_a, 1.0, 0.005);
-  EXPECT_LT(worst_tile, 0.01);
+              t.coverage, t.rgb, t.worst_tile);
+  EXPECT_GT(t.covered_pixels, 0.05 * 96 * 96);  // the hair is there
+  EXPECT_NEAR(t.coverage, 1.0, 0.005);
+  EXPECT_NEAR(t.rgb, 1.0, 0.005);
+  EXPECT_LT(t.worst_tile, 0.01);
 }
 
 TEST(Render, LinearCurvesDrawTheRoundTubesPicture) {
@@ -414,27 +424,16 @@ TEST(Render, LinearCurvesDrawTheRoundTubesPicture) {
   EXPECT_LE(b.linear_error_pixels(), 0.25f * 1.0001f);
   const Image ia = render::render({&d.sc, &m.head, &d.cs, &a}, nullptr, false),
               ib = render::render({&sc, &m.head, &cs_lin, &b}, nullptr, false);
-  double cov_a = 0, cov_b = 0, rgb_a = 0, rgb_b = 0, worst_tile = 0;
-  for (int ty = 0; ty < 96; ty += 16)
-    for (int tx = 0; tx < 96; tx += 16) {
-      double ta = 0, tb = 0;
-      for (int y = ty; y < ty + 16; ++y)
-        for (int x = tx; x < tx + 16; ++x) {
-          cov_a += ia.pixel(x, y)[5], cov_b += ib.pixel(x, y)[5];
-          for (int c = 0; c < 3; ++c) ta += ia.pixel(x, y)[c], tb += ib.pixel(x, y)[c];
-        }
-      rgb_a += ta, rgb_b += tb;
-      worst_tile = std::max(worst_tile, std::fabs(ta - tb) / (3 * 16 * 16));
-    }
+  const TileAgreement t = tile_agreement(ia, ib);
   std::printf(
       "linear / round: %.2f cones a segment, within %.3f pixels; coverage %.5f, mean RGB %.5f, "
       "worst 16 x 16 tile %.5f apart\n",
       double(b.linear_pieces()) / double(cs_lin.segment_first.size()),
-      double(b.linear_error_pixels()), cov_b / cov_a, rgb_b / rgb_a, worst_tile);
-  EXPECT_GT(cov_a, 0.05 * 96 * 96);  // the hair is there
-  EXPECT_NEAR(cov_b / cov_a, 1.0, 0.005);
-  EXPECT_NEAR(rgb_b / rgb_a, 1.0, 0.005);
-  EXPECT_LT(worst_tile, 0.01);
+      double(b.linear_error_pixels()), t.coverage, t.rgb, t.worst_tile);
+  EXPECT_GT(t.covered_pixels, 0.05 * 96 * 96);  // the hair is there
+  EXPECT_NEAR(t.coverage, 1.0, 0.005);
+  EXPECT_NEAR(t.rgb, 1.0, 0.005);
+  EXPECT_LT(t.worst_tile, 0.01);
 }
 
 TEST(Render, LinearCurvesAreTheSameOnAnyThreadCount) {

@@ -410,29 +410,59 @@ void shadow_filter(const RTCFilterFunctionNArguments* args) {
   args->valid[0] = 0;                               // reject and keep looking
 }
 
-/// The cones a linear curve piece (control points c, radius in w) needs so that their
-/// axis stays within `tolerance` pixels of it (1 to 64; `fixed` > 0: that many), and
-/// the bound they reach, in radii and in pixels. A chord of a cubic over a parameter
-/// stretch h strays from it by at most h^2 / 8 times its second derivative, which is
-/// at most 6 times the larger second difference of its control points; a pixel is
+constexpr int kMaxCones = 64;  ///< cones a linear curve piece may have
+
+/// Where the cones of a linear curve piece (control points c, radius in w) end: t[1..n]
+/// (t[0] = 0, t[n] = 1), n returned, and the bound they reach in radii and pixels. A
+/// chord of a cubic over [a, b] strays from it by at most (b - a)^2 / 8 times its
+/// second derivative's largest length there; the derivative, 6 ((1 - t) d0 + t d1)
+/// for the control points' second differences d0 and d1, is linear in t, so that
+/// length is largest at a or b. Each cone is made as long as that bound allows
+/// (`fixed` > 0 in the options: that many equal ones), at most kMaxCones; a pixel is
 /// measured where the piece comes nearest the eye.
 struct Cones {
   int n;
   float radii, pixels;
 };
-Cones cones_for(const Vec4* c, const RenderScene::Options& o) {
-  const Vec3 d0 = Vec3(c[0]) - 2.0f * Vec3(c[1]) + Vec3(c[2]);
-  const Vec3 d1 = Vec3(c[1]) - 2.0f * Vec3(c[2]) + Vec3(c[3]);
-  const float bend = 0.75f * std::max(glm::length(d0), glm::length(d1));
+Vec3 d0_of(const Vec4* c) {
+  return Vec3(c[0]) - 2.0f * Vec3(c[1]) + Vec3(c[2]);
+}
+Vec3 d1_of(const Vec4* c) {
+  return Vec3(c[1]) - 2.0f * Vec3(c[2]) + Vec3(c[3]);
+}
+Cones cut_cones(const Vec4* c, const RenderScene::Options& o, float* t) {
+  const Vec3 d0 = d0_of(c), d1 = d1_of(c);
+  auto bend = [&](float x) { return 0.75f * glm::length((1 - x) * d0 + x * d1); };
   float near = INFINITY;
   for (int k = 0; k < 4; ++k) near = std::min(near, glm::length(Vec3(c[k]) - o.eye));
   const float pixel = std::max(near * o.pixel_slope, 1e-12f);
   const float r = std::max(0.5f * (c[0].w + c[3].w), 1e-12f);
-  int n = o.linear_pieces;
-  if (n <= 0)
-    n = int(std::clamp(std::ceil(std::sqrt(bend / (o.linear_tolerance * pixel))), 1.0f, 64.0f));
-  const float e = bend / (float(n) * float(n));
-  return {n, e / r, e / pixel};
+  const float tol = o.linear_tolerance * pixel;
+  int n = 0;
+  float worst = 0;
+  t[0] = 0;
+  if (o.linear_pieces <= 0) {
+    for (float x = 0; x < 1 && n < kMaxCones;) {
+      // The longest stretch whose bound at its start allows it, shortened once by the
+      // bound at its end: |(1 - x) d0 + x d1| is convex in x, so on the shorter stretch
+      // the bound at either end is within the one used.
+      const float at = bend(x);
+      float h = at > 0 ? std::sqrt(tol / at) : 1.0f;
+      const float m = std::max(at, bend(std::min(1.0f, x + h)));
+      if (m > 0) h = std::min(h, std::sqrt(tol / m));
+      x = (n + 1 == kMaxCones) ? 1.0f : std::min(1.0f, x + h);
+      t[++n] = x;
+    }
+  } else {
+    n = o.linear_pieces;
+    for (int k = 1; k <= n; ++k) t[k] = float(k) / float(n);
+  }
+  t[n] = 1;
+  for (int k = 0; k < n; ++k) {
+    const float h = t[k + 1] - t[k];
+    worst = std::max(worst, h * h * std::max(bend(t[k]), bend(t[k + 1])));
+  }
+  return {n, worst / r, worst / pixel};
 }
 
 }  // namespace
@@ -446,8 +476,9 @@ void RenderScene::make_lines(const CurveSet& hair) {
   std::vector<size_t> first(pieces + 1, 0);
   std::vector<float> radii(pieces), pixels(pieces);
   tbb::parallel_for(tbb::blocked_range<size_t>(0, pieces, 4096), [&](const auto& range) {
+    float t[kMaxCones + 1];
     for (size_t p = range.begin(); p != range.end(); ++p) {
-      const Cones k = cones_for(&hair.control[hair.segment_first[p]], options_);
+      const Cones k = cut_cones(&hair.control[hair.segment_first[p]], options_, t);
       first[p + 1] = size_t(k.n);
       radii[p] = k.radii, pixels[p] = k.pixels;
     }
@@ -458,27 +489,42 @@ void RenderScene::make_lines(const CurveSet& hair) {
   const size_t cones = first[pieces];
   if (cones + hair.hairs() > size_t(UINT32_MAX))
     throw InputError("hair: " + std::to_string(cones) +
-                     " linear pieces, more than Embree's 32-bit indices hold (lower "
-                     "render.curve_tolerance's precision or the hair count)");
+                     " linear pieces, more than Embree's 32-bit indices hold (raise "
+                     "render.curve_tolerance or lower the hair count)");
   line_vertices_.resize(cones + hair.hairs());
   line_first_.resize(cones);
   line_piece_.resize(cones);
-  line_where_.resize(cones);
+  line_t0_.resize(cones);
   tbb::parallel_for(tbb::blocked_range<size_t>(0, pieces, 4096), [&](const auto& range) {
+    float t[kMaxCones + 1];
     for (size_t p = range.begin(); p != range.end(); ++p) {
       const uint32_t h = hair.segment_hair[p];
       const bool last = p + 1 == pieces || hair.segment_hair[p + 1] != h;
       const Vec4* c = &hair.control[hair.segment_first[p]];
-      const size_t n = first[p + 1] - first[p], l0 = first[p];
+      const size_t n = size_t(cut_cones(c, options_, t).n), l0 = first[p];
       for (size_t k = 0; k <= n; ++k) {
         if (k == n && !last) break;  // the next piece's first vertex
-        const float t = float(k) / float(n), s = 1 - t;
-        line_vertices_[l0 + k + h] =
-            s * s * s * c[0] + 3 * s * s * t * c[1] + 3 * s * t * t * c[2] + t * t * t * c[3];
+        const float x = t[k], s = 1 - x;
+        Vec4 v = s * s * s * c[0] + 3 * s * s * x * c[1] + 3 * s * x * x * c[2] + x * x * x * c[3];
+        // A chord lies inside its arc, by up to h^2 / 8 of the second derivative across
+        // the curve (h its parameter stretch): 2/3 of that on average. Each vertex moves
+        // out by 2/3 of its cones' mean sag, so that the cones straddle the curve (the
+        // hair keeps its outline: unmoved, it shrank by a fraction of the tolerance, 0.7%
+        // of the coverage at 96 x 96) and the bound still holds.
+        const float h0 = k > 0 ? t[k] - t[k - 1] : t[1] - t[0];
+        const float h1 = k < n ? t[k + 1] - t[k] : h0;
+        const Vec3 tangent = s * s * (Vec3(c[1]) - Vec3(c[0])) +
+                             2 * s * x * (Vec3(c[2]) - Vec3(c[1])) +
+                             x * x * (Vec3(c[3]) - Vec3(c[2]));
+        Vec3 across = 6.0f * ((1 - x) * d0_of(c) + x * d1_of(c));
+        const float tl = glm::dot(tangent, tangent);
+        if (tl > 0) across -= tangent * (glm::dot(across, tangent) / tl);
+        v -= Vec4(across * ((h0 * h0 + h1 * h1) / 2 / 12), 0);
+        line_vertices_[l0 + k + h] = v;
         if (k == n) break;
         line_first_[l0 + k] = uint32_t(l0 + k + h);
         line_piece_[l0 + k] = uint32_t(p);
-        line_where_[l0 + k] = uint16_t(k << 8 | (n - 1));
+        line_t0_[l0 + k] = x;
       }
     }
   });

@@ -169,9 +169,9 @@ class RenderScene {
   /// Whether the curves are flat ribbons (Options::flat_curves).
   bool flat_curves() const { return options_.flat_curves; }
   /// Linear curves (Options::linear_curves): how many cones, and the farthest any
-  /// cone's axis strays from its curve (a bound: 3/4 of the piece's largest second
-  /// difference over the cones' count squared), in fibre radii and in pixels. 0
-  /// otherwise.
+  /// cone's axis strays from its curve (a bound: a cone's parameter stretch squared
+  /// times 3/4 of the curve's second difference at its larger end), in fibre radii and
+  /// in pixels. 0 otherwise.
   size_t linear_pieces() const { return line_first_.size(); }
   float linear_error() const { return linear_error_; }
   float linear_error_pixels() const { return linear_error_px_; }
@@ -188,19 +188,21 @@ class RenderScene {
   void* scene_ = nullptr;
   double build_seconds_ = 0;
   bool compact_ = false;
-  // Linear curves: per cone, its first vertex and its piece; per cone, its index in the
-  // piece << 8 | the piece's cones - 1.
+  // Linear curves: per cone, its first vertex, its piece and where on the piece it
+  // starts (it ends where the next cone of its piece starts, or at 1).
   std::vector<Vec4> line_vertices_;
   std::vector<uint32_t> line_first_, line_piece_;
-  std::vector<uint16_t> line_where_;
+  std::vector<float> line_t0_;
   float linear_error_ = 0, linear_error_px_ = 0;
   void make_lines(const CurveSet& hair);
   /// A cone's hit made its curve piece's (prim and u).
   void to_piece(Hit& h) const {
     if (line_piece_.empty() || h.geom != 1) return;
-    const uint32_t l = h.prim, w = line_where_[l];
-    h.prim = line_piece_[l];
-    h.u = (float(w >> 8) + h.u) / float((w & 255u) + 1);
+    const uint32_t l = h.prim, p = line_piece_[l];
+    const float t0 = line_t0_[l];
+    const float t1 = l + 1 < line_piece_.size() && line_piece_[l + 1] == p ? line_t0_[l + 1] : 1;
+    h.prim = p;
+    h.u = t0 + h.u * (t1 - t0);
   }
 };
 

@@ -406,9 +406,11 @@ TEST(Render, LinearCurvesDrawTheRoundTubesPicture) {
   // segment as keep their axes within render.curve_tolerance pixels (0.25) of the curve.
   // The same fibres to within a quarter of a pixel, so the same picture; single samples
   // differ (a fibre moves by up to that much). On the default style at 96 x 96, 16 spp,
-  // measured: 3.25 cones a segment, within 0.25 pixels; coverage 0.9967 and mean RGB
-  // 0.9998 of the tubes', the worst 16 x 16 tile's mean RGB 0.0022 apart. Asserted as
+  // measured: 2.80 cones a segment, within 0.25 pixels; coverage 1.0009 and mean RGB
+  // 0.9994 of the tubes', the worst 16 x 16 tile's mean RGB 0.0032 apart. Asserted as
   // for flat ribbons: the coverage and mean RGB within 0.5%, every tile within 0.01.
+  // Cones through points of the curve without the outward shift that makes them
+  // straddle it fail (coverage 0.9926: chords lie inside their arcs).
   DefaultCurves d(scene::default_scene().hair.count, 96, 16);
   scene::Scene sc = d.sc;
   const scene::Model& m = d.m;

@@ -51,10 +51,14 @@ int main(int argc, char** argv) {
                  model_s.back(), st.seconds, secs);
     if (r == 0)
       std::printf(
-          "scene: %s, %dx%d, %d spp, %zu hairs, %zu BVH curve segments (%s), %zu shadowed "
-          "lights\n",
+          "scene: %s, %dx%d, %d spp, %zu hairs, %zu curve pieces (%s; %zu BVH primitives), "
+          "%zu shadowed lights\n",
           argc > 4 ? argv[4] : "default", size, size, spp, m.strands.size(),
-          curves.segment_first.size(), full.flat_curves() ? "flat" : "round",
+          curves.segment_first.size(),
+          full.flat_curves()         ? "flat"
+          : full.linear_pieces() > 0 ? "linear cones"
+                                     : "round",
+          full.linear_pieces() > 0 ? full.linear_pieces() : curves.segment_first.size(),
           size_t(std::count_if(sc.lights.begin(), sc.lights.end(),
                                [](auto& l) { return l.shadows; })));
   }

@@ -530,6 +530,16 @@ void RenderScene::make_lines(const CurveSet& hair) {
   });
 }
 
+Vec4 RenderScene::cone_centre(const Hit& h) const {
+  const uint32_t l = h.cone;
+  const float t0 = line_t0_[l];
+  const float t1 =
+      l + 1 < line_piece_.size() && line_piece_[l + 1] == line_piece_[l] ? line_t0_[l + 1] : 1;
+  const float u = t1 > t0 ? std::clamp((h.u - t0) / (t1 - t0), 0.0f, 1.0f) : 0.0f;
+  const Vec4 a = line_vertices_[line_first_[l]], b = line_vertices_[line_first_[l] + 1];
+  return a + u * (b - a);
+}
+
 RenderScene::RenderScene(Device& device, const TriMesh* head, const CurveSet* hair,
                          const Options& options)
     : device_(device), hair_(hair), options_(options) {

@@ -42,8 +42,9 @@ class Device {
 struct Hit {
   float t = 0;
   uint32_t geom = 0, prim = 0;
-  float u = 0, v = 0;  ///< triangle barycentrics, or the curve parameter in u
-  Vec3 ng{0};          ///< geometric normal (unnormalized)
+  float u = 0, v = 0;          ///< triangle barycentrics, or the curve parameter in u
+  Vec3 ng{0};                  ///< geometric normal (unnormalized)
+  uint32_t cone = UINT32_MAX;  ///< linear curves: the cone hit (prim is its curve piece)
 };
 
 /// Ray casts and closest-point queries against a triangle mesh, for modeling.
@@ -175,6 +176,9 @@ class RenderScene {
   size_t linear_pieces() const { return line_first_.size(); }
   float linear_error() const { return linear_error_; }
   float linear_error_pixels() const { return linear_error_px_; }
+  /// A linear curve's hit (Hit::cone set): the point of the cone's axis across from it,
+  /// and the radius there (x y z r), where the fibre drawn is centred.
+  Vec4 cone_centre(const Hit& h) const;
 
   double build_seconds() const { return build_seconds_; }
   /// Whether the curves were built as Embree's compact BVH (Options::compact_pieces).
@@ -201,6 +205,7 @@ class RenderScene {
     const uint32_t l = h.prim, p = line_piece_[l];
     const float t0 = line_t0_[l];
     const float t1 = l + 1 < line_piece_.size() && line_piece_[l + 1] == p ? line_t0_[l + 1] : 1;
+    h.cone = l;
     h.prim = p;
     h.u = t0 + h.u * (t1 - t0);
   }

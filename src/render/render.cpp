@@ -334,14 +334,14 @@ struct Shader {
   Vec3 exit_point(const accel::Hit& h, const Vec3& T, const Vec3& wi) const {
     const Vec4 c = centre(h);
     const float sin_t = std::max(0.05f, std::sqrt(std::max(0.0f, 1 - sqr(glm::dot(wi, T)))));
-    // Linear curves: the cone's axis may lie that many radii off the curve's centre.
-    const float clear = 1.02f + in.accel->linear_error();
-    return Vec3(c) + wi * (clear * c.w / sin_t + 1e-5f * (1 + glm::length(Vec3(c))));
+    return Vec3(c) + wi * (1.02f * c.w / sin_t + 1e-5f * (1 + glm::length(Vec3(c))));
   }
   static float sqr(float x) { return x * x; }
 
-  /// The curve's centre and radius (x y z r) at a fibre hit.
+  /// The curve's centre and radius (x y z r) at a fibre hit (for linear curves the
+  /// cone's, which lies within the tolerance of the curve's).
   Vec4 centre(const accel::Hit& h) const {
+    if (h.cone != UINT32_MAX) return in.accel->cone_centre(h);
     const accel::CurveSet& cs = *in.curves;
     const uint32_t f = cs.segment_first[h.prim];
     const float t = h.u, s = 1 - t;

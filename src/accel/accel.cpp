@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <cstring>
 #include <mutex>
+#include <stdexcept>
 
 #include "core/clip.h"
 #include "core/error.h"
@@ -418,8 +419,10 @@ constexpr int kMaxCones = 64;  ///< cones a linear curve piece may have
 /// second derivative's largest length there; the derivative, 6 ((1 - t) d0 + t d1)
 /// for the control points' second differences d0 and d1, is linear in t, so that
 /// length is largest at a or b. Each cone is made as long as that bound allows
-/// (`fixed` > 0 in the options: that many equal ones), at most kMaxCones; a pixel is
-/// measured where the piece comes nearest the eye.
+/// (`fixed` > 0 in the options: that many equal ones); a piece that would need more
+/// than kMaxCones gets kMaxCones equal ones, and the bound says how far they stray. A
+/// pixel is measured at a lower bound of the piece's distance from the eye (the control
+/// points' hull holds the curve: its centroid's distance less its radius).
 struct Cones {
   int n;
   float radii, pixels;
@@ -433,16 +436,20 @@ Vec3 d1_of(const Vec4* c) {
 Cones cut_cones(const Vec4* c, const RenderScene::Options& o, float* t) {
   const Vec3 d0 = d0_of(c), d1 = d1_of(c);
   auto bend = [&](float x) { return 0.75f * glm::length((1 - x) * d0 + x * d1); };
-  float near = INFINITY;
-  for (int k = 0; k < 4; ++k) near = std::min(near, glm::length(Vec3(c[k]) - o.eye));
+  const Vec3 mid = 0.25f * (Vec3(c[0]) + Vec3(c[1]) + Vec3(c[2]) + Vec3(c[3]));
+  float hull = 0;
+  for (int k = 0; k < 4; ++k) hull = std::max(hull, glm::length(Vec3(c[k]) - mid));
+  const float near = std::max(glm::length(mid - o.eye) - hull, 0.0f);
   const float pixel = std::max(near * o.pixel_slope, 1e-12f);
   const float r = std::max(0.5f * (c[0].w + c[3].w), 1e-12f);
   const float tol = o.linear_tolerance * pixel;
   int n = 0;
   float worst = 0;
   t[0] = 0;
-  if (o.linear_pieces <= 0) {
-    for (float x = 0; x < 1 && n < kMaxCones;) {
+  int equal = o.linear_pieces;
+  if (equal <= 0) {
+    float x = 0;
+    while (x < 1 && n < kMaxCones) {
       // The longest stretch whose bound at its start allows it, shortened once by the
       // bound at its end: |(1 - x) d0 + x d1| is convex in x, so on the shorter stretch
       // the bound at either end is within the one used.
@@ -450,11 +457,13 @@ Cones cut_cones(const Vec4* c, const RenderScene::Options& o, float* t) {
       float h = at > 0 ? std::sqrt(tol / at) : 1.0f;
       const float m = std::max(at, bend(std::min(1.0f, x + h)));
       if (m > 0) h = std::min(h, std::sqrt(tol / m));
-      x = (n + 1 == kMaxCones) ? 1.0f : std::min(1.0f, x + h);
+      x = std::min(1.0f, x + h);
       t[++n] = x;
     }
-  } else {
-    n = o.linear_pieces;
+    if (x < 1) equal = kMaxCones;  // more than kMaxCones would not do: equal ones
+  }
+  if (equal > 0) {
+    n = equal;
     for (int k = 1; k <= n; ++k) t[k] = float(k) / float(n);
   }
   t[n] = 1;
@@ -473,6 +482,13 @@ void RenderScene::make_lines(const CurveSet& hair) {
   // piece writes its own slots in parallel and the arrays are the same on any thread
   // count. A cone's piece is the curve piece it stands for.
   const size_t pieces = hair.segment_first.size();
+  // The layout needs each hair's pieces in a row, hairs in order, consecutive pieces of
+  // a hair sharing their joint (as render::make_curve_set makes them).
+  for (size_t p = 1; p < pieces; ++p)
+    if (hair.segment_hair[p] < hair.segment_hair[p - 1] ||
+        (hair.segment_hair[p] == hair.segment_hair[p - 1] &&
+         hair.segment_first[p] != hair.segment_first[p - 1] + 3))
+      throw std::invalid_argument("RenderScene: linear curves need each hair's pieces in order");
   std::vector<size_t> first(pieces + 1, 0);
   std::vector<float> radii(pieces), pixels(pieces);
   tbb::parallel_for(tbb::blocked_range<size_t>(0, pieces, 4096), [&](const auto& range) {
@@ -490,7 +506,7 @@ void RenderScene::make_lines(const CurveSet& hair) {
   if (cones + hair.hairs() > size_t(UINT32_MAX))
     throw InputError("hair: " + std::to_string(cones) +
                      " linear pieces, more than Embree's 32-bit indices hold (raise "
-                     "render.curve_tolerance or lower the hair count)");
+                     "render.curve_tolerance, lower render.curve_splits or the hair count)");
   line_vertices_.resize(cones + hair.hairs());
   line_first_.resize(cones);
   line_piece_.resize(cones);
@@ -518,7 +534,8 @@ void RenderScene::make_lines(const CurveSet& hair) {
                              x * x * (Vec3(c[3]) - Vec3(c[2]));
         Vec3 across = 6.0f * ((1 - x) * d0_of(c) + x * d1_of(c));
         const float tl = glm::dot(tangent, tangent);
-        if (tl > 0) across -= tangent * (glm::dot(across, tangent) / tl);
+        // (Where the tangent vanishes, a repeated control point, across is unknown.)
+        across = tl > 0 ? across - tangent * (glm::dot(across, tangent) / tl) : Vec3(0);
         v -= Vec4(across * ((h0 * h0 + h1 * h1) / 2 / 12), 0);
         line_vertices_[l0 + k + h] = v;
         if (k == n) break;
@@ -561,9 +578,9 @@ RenderScene::RenderScene(Device& device, const TriMesh* head, const CurveSet* ha
     rtcReleaseGeometry(g);
   }
   if (hair && !hair->segment_first.empty() && options.linear_curves) {
-    // Cone linear curves (no end caps): faster to intersect than round linear ones
-    // (render 10% less on the default scene), and within the tolerance a joint's gap
-    // on the outside of a bend is a sliver of the fibre.
+    // Cone linear curves (capped cones, no spheres at the joints): faster to intersect
+    // than round linear ones (render 10% less on the default scene), and within the
+    // tolerance a joint's gap on the outside of a bend is a sliver of the fibre.
     make_lines(*hair);
     RTCGeometry g = rtcNewGeometry(dev, RTC_GEOMETRY_TYPE_CONE_LINEAR_CURVE);
     rtcSetSharedGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT4,

@@ -438,6 +438,47 @@ TEST(Render, LinearCurvesDrawTheRoundTubesPicture) {
   EXPECT_LT(t.worst_tile, 0.01);
 }
 
+TEST(Render, LinearCurvesCutABentPieceWithinTheBoundOrIntoEqualCones) {
+  // One hair of one segment, a half loop of width 2 (second differences of length 2),
+  // radius 0.01, seen from 10 away with pixels of 0.001 at unit distance (0.01 there).
+  accel::CurveSet cs;
+  cs.control = {{-1, 0, 0, 0.01f}, {-1, 1.3f, 0, 0.01f}, {1, 1.3f, 0, 0.01f}, {1, 0, 0, 0.01f}};
+  cs.segment_first = {0};
+  cs.segment_hair = {0};
+  cs.piece_where = {0};
+  cs.hair_opacity = {1.0f};
+  cs.hair_color = {Vec3(-1)};
+  accel::Device device;
+  accel::RenderScene::Options o;
+  o.linear_curves = true;
+  o.eye = Vec3(0, 0.5f, 10);
+  o.pixel_slope = 1e-3f;
+  o.linear_tolerance = 0.25f;
+  accel::RenderScene a(device, nullptr, &cs, o);
+  // The bound holds; the greedy cut needs fewer cones than equal ones to that bound
+  // (sqrt(0.75 * 2.6 / tolerance) at the pixel nearest the hull: 30 or more).
+  EXPECT_LE(a.linear_error_pixels(), 0.25f * 1.0001f);
+  EXPECT_GT(a.linear_pieces(), 8u);
+  EXPECT_LT(a.linear_pieces(), 64u);
+  // A ray at the top of the loop hits the hair's piece near its middle, from the front.
+  const auto hit = a.intersect(Vec3(0, 0.975f, 10), Vec3(0, 0, -1), 0, 100);
+  ASSERT_TRUE(hit);
+  EXPECT_EQ(hit->prim, 0u);
+  EXPECT_NEAR(hit->u, 0.5f, 0.02f);
+  EXPECT_NEAR(hit->t, 10 - 0.01f, 0.005f);
+  // A tolerance more than 64 cones would need: 64 equal ones, and the bound says so.
+  o.linear_tolerance = 1e-4f;
+  accel::RenderScene b(device, nullptr, &cs, o);
+  EXPECT_EQ(b.linear_pieces(), 64u);
+  EXPECT_GT(b.linear_error_pixels(), 1e-4f);
+  EXPECT_LT(b.linear_error_pixels(), 0.75f * 2.6f / (64 * 64) / (9.0f * 1e-3f));
+  // A repeated control point (no tangent at the root) leaves every cone finite.
+  cs.control[1] = cs.control[0];
+  accel::RenderScene c(device, nullptr, &cs, o);
+  EXPECT_TRUE(std::isfinite(c.linear_error()));
+  EXPECT_TRUE(c.intersect(Vec3(0, 0.4875f, 10), Vec3(0, 0, -1), 0, 100).has_value());
+}
+
 TEST(Render, LinearCurvesAreTheSameOnAnyThreadCount) {
   // The cones are cut in parallel into slots fixed by each piece's count.
   scene::Scene sc = scene::default_scene();

@@ -176,6 +176,11 @@ class RenderScene {
   size_t linear_pieces() const { return line_first_.size(); }
   float linear_error() const { return linear_error_; }
   float linear_error_pixels() const { return linear_error_px_; }
+  /// The cones' own arrays (vertices, indices, pieces, starts), besides Embree's BVH.
+  size_t linear_bytes() const {
+    return line_vertices_.size() * sizeof(Vec4) +
+           line_first_.size() * (2 * sizeof(uint32_t) + sizeof(float));
+  }
   /// A linear curve's hit (Hit::cone set): the point of the cone's axis across from it,
   /// and the radius there (x y z r), where the fibre drawn is centred.
   Vec4 cone_centre(const Hit& h) const;

@@ -137,10 +137,10 @@ const std::vector<std::string>& shadow_method_names();
 /// default), or "flat" ribbons that face each ray (pbrt-v4's hair curves): the
 /// same Bézier centre line and width as seen along the ray, intersected by a
 /// cheaper test; the silhouettes agree, the hit lies in the ribbon instead of on
-/// the tube's near side (docs/SHADING.md); or "linear": round cones through points
-/// of the exact curve, each segment cut into as many as keep every cone's axis within
+/// the tube's near side (docs/SHADING.md); or "linear": cones through points of the
+/// exact curve, each segment cut into as many as keep every cone's axis within
 /// render.curve_tolerance pixels of the Bézier (Embree's cone linear curves: the
-/// same fibres to within that, traced about twice as fast; docs/PERFORMANCE.md).
+/// same fibres to within that, about 40% less render time; docs/PERFORMANCE.md).
 enum class CurveShape { round, flat, linear };
 const std::vector<std::string>& curve_shape_names();
 

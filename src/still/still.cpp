@@ -251,15 +251,10 @@ void render_strands(const scene::Scene& sc, const scene::Model& model, accel::De
   std::unique_ptr<TexelStack> stack;
   if (texel_shadows)
     stack = std::make_unique<TexelStack>(sc, model, device, progress, false, cancel);
-  r.geometry_bytes =
-      size_t(std::max<int64_t>(0, device.memory_bytes() - embree_before)) +
-      curves.control.size() * sizeof(Vec4) +
-      (scene.linear_pieces() > 0
-           ? scene.linear_pieces() * (sizeof(Vec4) + 2 * sizeof(uint32_t) + sizeof(float)) +
-                 curves.hairs() * sizeof(Vec4)
-           : 0) +
-      curves.segment_first.size() * 3 * sizeof(uint32_t) +
-      curves.hairs() * (sizeof(float) + sizeof(Vec3)) + (stack ? stack->bytes() : 0);
+  r.geometry_bytes = size_t(std::max<int64_t>(0, device.memory_bytes() - embree_before)) +
+                     curves.control.size() * sizeof(Vec4) + scene.linear_bytes() +
+                     curves.segment_first.size() * 3 * sizeof(uint32_t) +
+                     curves.hairs() * (sizeof(float) + sizeof(Vec3)) + (stack ? stack->bytes() : 0);
   render::RenderStats rs;
   render::RenderInput in{&sc, &model.head, &curves, &scene, nullptr, nullptr, {}};
   in.cancel = cancel;
@@ -298,9 +293,9 @@ void render_strands(const scene::Scene& sc, const scene::Model& model, accel::De
                               curves.segment_first.size(), curves.splits,
                               auto_splits && scene.flat_curves() ? ", 1 if straight" : "",
                               auto_splits ? "; render.curve_splits auto" : "")});
-  r.stats.push_back({"curve shape", scene.flat_curves() ? "flat (ribbons facing the ray)"
-                                    : cones > 0         ? "linear (cones through the exact curves)"
-                                                        : "round (tubes)"});
+  const char* shape[] = {"round (tubes)", "flat (ribbons facing the ray)",
+                         "linear (cones through the exact curves)"};
+  r.stats.push_back({"curve shape", shape[size_t(sc.render.curve_shape)]});
   r.stats.push_back(
       {"BVH build", format("%.3f s%s", scene.build_seconds(),
                            scene.compact() ? " (compact: a million pieces or more)" : "")});

@@ -76,7 +76,6 @@ ModelCurve model_curve_parts(const Ellipse& e, const Vec3& dir, float length, fl
     return Vec2(sa * std::cos(th), e.yc + sb * std::sin(th));
   };
   std::array<Vec2, 7> p;
-  CubicBezier first2d;
   float h;  // handle length at the join (vertical)
   if (theta0 > 1e-4f) {
     // Arc from theta0 down to the widest point: the affine image of the circle-arc
